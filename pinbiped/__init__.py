@@ -1,0 +1,27 @@
+"""pinbiped: minimum-input walking gaits of a planar 4-link biped (Peng & Ono).
+
+URDF -> :class:`Biped` (Pinocchio models) -> :class:`GaitProblem` ->
+:func:`solve` -> :class:`Gait` (``gait.json``).
+"""
+
+from .errors import InputError, ModelError, PinbipedError, SolverError
+from .gait import Gait
+from .model import Biped
+from .optimize import Solution, solve, solve_problem
+from .paths import shipped_urdf
+from .problem import GaitOptions, GaitProblem
+
+__all__ = [
+    "Biped",
+    "Gait",
+    "GaitOptions",
+    "GaitProblem",
+    "InputError",
+    "ModelError",
+    "PinbipedError",
+    "Solution",
+    "SolverError",
+    "shipped_urdf",
+    "solve",
+    "solve_problem",
+]

@@ -1,0 +1,21 @@
+"""The package's exceptions: one hierarchy under :class:`PinbipedError`."""
+
+from __future__ import annotations
+
+__all__ = ["InputError", "ModelError", "PinbipedError", "SolverError"]
+
+
+class PinbipedError(Exception):
+    """Base class of every error raised on purpose by pinbiped."""
+
+
+class ModelError(PinbipedError):
+    """A URDF or biped model that is not in the paper's model class."""
+
+
+class InputError(PinbipedError):
+    """A problem option, file or argument that is out of range or malformed."""
+
+
+class SolverError(PinbipedError):
+    """A numerical solver (proxsuite, trust-constr) failed where it must not."""

@@ -1,0 +1,226 @@
+"""The perfectly inelastic toe impact (the paper's Eq. 2 and 5), solved as a QP.
+
+At touchdown the swing toe strikes the ground and sticks; the old stance foot
+leaves freely. On the free-base model (stance foot free in x and z) the
+post-impact generalised velocity v+ solves Gauss' principle of least
+constraint for impulses,
+
+    min ½ (v+ - v-)ᵀ M (v+ - v-)   s.t.   A v+ = 0,
+
+with M the mass matrix (CRBA) and A the new stance toe's constraint Jacobian
+(x and z rows), plus one row per knee that is rigid through the impact. The
+multipliers are minus the impulses. Solved with proxsuite's dense QP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import proxsuite
+
+from .errors import SolverError
+from .model import N_LINKS, Biped, exchange_rates
+
+__all__ = [
+    "ImpactResult",
+    "constraint_matrix",
+    "impact",
+    "impact_kkt",
+    "rate_map",
+    "rate_map_derivatives",
+    "rate_map_second_derivatives",
+    "rigid_knees",
+]
+
+_BASE = 2  # free-base coordinates (x, z) ahead of the joints
+_EPS = 1e-13
+
+
+def rigid_knees(lock_knee: str) -> tuple[int, ...]:
+    """Joint indices (0-based, swing-phase labels) held rigid through the impact.
+
+    The knee that is the stance knee after the impact is the old swing knee
+    (index 3); with both knees locked the old stance knee (index 1) stays rigid
+    too. With ``"stance"`` the old stance knee is released.
+    """
+    return {"none": (), "stance": (3,), "both": (1, 3)}[lock_knee]
+
+
+@dataclass(frozen=True)
+class ImpactResult:
+    """Outcome of one toe impact.
+
+    Attributes:
+        velocity_before: Link rates θ'- just before impact (old labels) [rad/s].
+        velocity_after: Link rates θ'+ just after impact, relabelled for the
+            next step (new stance leg first; the paper's θ'+) [rad/s].
+        impulse: Ground impulse on the new stance toe (Px, Pz) [N s].
+        knee_impulses: Impulsive torques of the rigid knees [N m s].
+        kinetic_energy_loss: ½ v-ᵀ M v- - ½ v+ᵀ M v+ [J].
+        foot_velocity: Old stance foot velocity after impact (x, z) [m/s];
+            z >= 0 means it lifts off freely.
+        v_after: Free-base generalised velocity after impact (6) [m/s, rad/s].
+    """
+
+    velocity_before: np.ndarray
+    velocity_after: np.ndarray
+    impulse: np.ndarray
+    knee_impulses: np.ndarray
+    kinetic_energy_loss: float
+    foot_velocity: np.ndarray
+    v_after: np.ndarray
+
+
+def constraint_matrix(biped: Biped, q: np.ndarray, lock_knee: str) -> np.ndarray:
+    """A (2 + rigid knees) x 6: toe velocity (x, z) rows, then rigid-knee rows."""
+    model, data = biped.impact_model, biped.impact_data
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    jac = pin.getFrameJacobian(model, data, biped.impact_toe_id, pin.LOCAL_WORLD_ALIGNED)
+    rows = [jac[0], jac[2]]
+    for j in rigid_knees(lock_knee):
+        row = np.zeros(model.nv)
+        row[_BASE + j] = 1.0
+        rows.append(row)
+    return np.array(rows)
+
+
+def _free_base_state(biped: Biped, theta: np.ndarray, dtheta: np.ndarray) -> tuple[np.ndarray, ...]:
+    q = np.concatenate([np.zeros(_BASE), biped.to_joint(theta)])
+    v = np.concatenate([np.zeros(_BASE), biped.rates_to_joint(dtheta)])
+    return q, v
+
+
+def _mass_and_constraints(
+    biped: Biped, q: np.ndarray, lock_knee: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Free-base mass matrix M (CRBA, symmetric in pin 4) and constraint matrix A."""
+    mass = pin.crba(biped.impact_model, biped.impact_data, q)
+    return mass, constraint_matrix(biped, q, lock_knee)
+
+
+def _result(
+    biped: Biped,
+    dtheta: np.ndarray,
+    v_minus: np.ndarray,
+    v_plus: np.ndarray,
+    impulses: np.ndarray,
+    mass: np.ndarray,
+) -> ImpactResult:
+    loss = 0.5 * (v_minus @ mass @ v_minus - v_plus @ mass @ v_plus)
+    return ImpactResult(
+        velocity_before=np.asarray(dtheta, dtype=float).copy(),
+        velocity_after=exchange_rates(biped.rates_to_absolute(v_plus[_BASE:])),
+        impulse=impulses[:2].copy(),
+        knee_impulses=impulses[2:].copy(),
+        kinetic_energy_loss=float(loss),
+        foot_velocity=v_plus[:_BASE].copy(),
+        v_after=v_plus,
+    )
+
+
+def impact(
+    biped: Biped, theta: np.ndarray, dtheta: np.ndarray, lock_knee: str = "none"
+) -> ImpactResult:
+    """Impact map at touchdown posture θ [rad] with link rates θ' [rad/s] (QP, proxsuite).
+
+    Raises:
+        SolverError: proxsuite did not solve the QP.
+    """
+    q, v_minus = _free_base_state(biped, theta, dtheta)
+    mass, a = _mass_and_constraints(biped, q, lock_knee)
+    qp = proxsuite.proxqp.dense.QP(mass.shape[0], a.shape[0], 0)
+    qp.settings.eps_abs = _EPS
+    qp.settings.eps_rel = 0.0
+    qp.settings.verbose = False
+    qp.init(
+        np.ascontiguousarray(mass),
+        np.ascontiguousarray(-mass @ v_minus),
+        np.ascontiguousarray(a),
+        np.zeros(a.shape[0]),
+        None,
+        None,
+        None,
+    )
+    qp.solve()
+    if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        raise SolverError(f"impact QP not solved: proxsuite status {qp.results.info.status}")
+    return _result(biped, dtheta, v_minus, np.array(qp.results.x), -np.array(qp.results.y), mass)
+
+
+def _kkt_matrix(mass: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """[[M, -Aᵀ], [A, 0]]: unknowns (v+, P), right-hand side (M v-, 0)."""
+    n, k = a.shape[1], a.shape[0]
+    kkt = np.zeros((n + k, n + k))
+    kkt[:n, :n], kkt[:n, n:], kkt[n:, :n] = mass, -a.T, a
+    return kkt
+
+
+def impact_kkt(
+    biped: Biped, theta: np.ndarray, dtheta: np.ndarray, lock_knee: str = "none"
+) -> ImpactResult:
+    """The same impact map by a direct solve of the KKT system (a cross-check)."""
+    q, v_minus = _free_base_state(biped, theta, dtheta)
+    mass, a = _mass_and_constraints(biped, q, lock_knee)
+    rhs = np.concatenate([mass @ v_minus, np.zeros(a.shape[0])])
+    sol = np.linalg.solve(_kkt_matrix(mass, a), rhs)
+    n = a.shape[1]
+    return _result(biped, dtheta, v_minus, sol[:n], sol[n:], mass)
+
+
+def rate_map(biped: Biped, theta: np.ndarray, lock_knee: str = "none") -> np.ndarray:
+    """R(θ) (4 x 4) with θ'+ = R θ'-: the impact map is linear in the rates.
+
+    θ'+ is relabelled for the next step, as in :attr:`ImpactResult.velocity_after`.
+    """
+    q, _ = _free_base_state(biped, theta, np.zeros(N_LINKS))
+    mass, a = _mass_and_constraints(biped, q, lock_knee)
+    n = a.shape[1]
+    to_v = np.zeros((n, N_LINKS))
+    to_v[_BASE:] = biped.S_inv
+    rhs = np.vstack([mass @ to_v, np.zeros((a.shape[0], N_LINKS))])
+    v_plus = np.linalg.solve(_kkt_matrix(mass, a), rhs)[_BASE:n]
+    return np.asarray((biped.S @ v_plus)[::-1])
+
+
+def rate_map_derivatives(
+    biped: Biped, theta: np.ndarray, lock_knee: str = "none", step: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray]:
+    """R(θ) and dR[j] = ∂R/∂θ_j (4 x 4 x 4), by central differences of the KKT solve.
+
+    With the default step the truncation and round-off errors are ~1e-10 relative.
+    """
+    eye = np.eye(N_LINKS)
+    d_r = np.array(
+        [
+            (
+                rate_map(biped, theta + step * e, lock_knee)
+                - rate_map(biped, theta - step * e, lock_knee)
+            )
+            / (2 * step)
+            for e in eye
+        ]
+    )
+    return rate_map(biped, theta, lock_knee), d_r
+
+
+def rate_map_second_derivatives(
+    biped: Biped, theta: np.ndarray, lock_knee: str = "none", step: float = 1e-4
+) -> np.ndarray:
+    """d2R[j, k] = ∂²R/∂θ_j∂θ_k (4 x 4 x 4 x 4), by central second differences."""
+    eye = np.eye(N_LINKS)
+
+    def r(dth: np.ndarray) -> np.ndarray:
+        return rate_map(biped, theta + step * dth, lock_knee)
+
+    r0 = r(np.zeros(N_LINKS))
+    out = np.empty((N_LINKS, N_LINKS, N_LINKS, N_LINKS))
+    for j in range(N_LINKS):
+        out[j, j] = (r(eye[j]) - 2 * r0 + r(-eye[j])) / step**2
+        for k in range(j):
+            out[j, k] = out[k, j] = (
+                r(eye[j] + eye[k]) - r(eye[j] - eye[k]) - r(eye[k] - eye[j]) + r(-eye[j] - eye[k])
+            ) / (4 * step**2)
+    return out

@@ -1,0 +1,207 @@
+"""The minimum-input gait by scipy's ``trust-constr``; ``python -m pinbiped.optimize``.
+
+Exact derivatives throughout: the objective's gradient by the chain rule
+through ``pin.computeRNEADerivatives`` and the Hermite basis, with a
+Gauss-Newton Hessian; exact Jacobians and Hessians of the toe constraints;
+the impact constraint's derivatives from the KKT system (exact in the rates,
+central differences in the angles). Knee flexion is a ``LinearConstraint``;
+the foot exchange of the angles and knee locks are eliminated from x.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import LinearConstraint, NonlinearConstraint, OptimizeResult, minimize
+
+from .errors import InputError, PinbipedError
+from .gait import Gait, SolverInfo
+from .model import Biped
+from .paths import shipped_urdf
+from .problem import LOCK_MODES, GaitOptions, GaitProblem
+
+__all__ = ["Solution", "main", "solve", "solve_problem"]
+
+CONSTRAINT_TOL = 1e-8  # max constraint violation of a converged solution [m, rad/s]
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solved problem: the decision vector and how the solver got there."""
+
+    problem: GaitProblem
+    x: np.ndarray
+    info: SolverInfo
+
+    @property
+    def J(self) -> float:
+        """Objective value, Eq. (7) [N² m² s]."""
+        return self.problem.objective(self.x)
+
+    def gait(self, urdf: str) -> Gait:
+        """The full result, as written to ``gait.json``."""
+        return Gait.from_solution(self.problem, self.x, self.info, urdf)
+
+
+def solve_problem(
+    problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = 3000
+) -> Solution:
+    """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`)."""
+    x0 = problem.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
+    constraints: list[NonlinearConstraint | LinearConstraint] = [
+        NonlinearConstraint(
+            problem.equality, 0.0, 0.0, jac=problem.equality_jacobian, hess=problem.equality_hessian
+        ),
+        NonlinearConstraint(
+            problem.clearance,
+            0.0,
+            np.inf,
+            jac=problem.clearance_jacobian,
+            hess=problem.clearance_hessian,
+        ),
+    ]
+    a, b = problem.knee_flexion()
+    if len(a):
+        constraints.append(LinearConstraint(a, -np.inf, b))
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" chatter
+        res: OptimizeResult = minimize(
+            problem.objective,
+            x0,
+            jac=problem.gradient,
+            hess=problem.gauss_newton_hessian,
+            method="trust-constr",
+            constraints=constraints,
+            options={"gtol": 1e-9, "xtol": 1e-12, "maxiter": maxiter},
+        )
+    seconds = time.perf_counter() - start
+    violation = float(res.constr_violation)
+    info = SolverInfo(
+        method="scipy.optimize.minimize(method='trust-constr')",
+        success=bool(res.status in (1, 2) and violation <= CONSTRAINT_TOL),
+        status=int(res.status),
+        message=str(res.message),
+        iterations=int(res.nit),
+        seconds=seconds,
+        constraint_violation=violation,
+        optimality=float(res.optimality),
+    )
+    return Solution(problem, np.asarray(res.x), info)
+
+
+def solve(
+    biped: Biped | str | Path | None = None, options: GaitOptions | None = None, **kwargs: object
+) -> Solution:
+    """Solve the gait problem for a biped (object or URDF path; default Table 1).
+
+    Keyword arguments are :class:`GaitOptions` fields, e.g. ``period=0.5``.
+    """
+    if biped is None:
+        biped = shipped_urdf()
+    if not isinstance(biped, Biped):
+        biped = Biped.from_urdf(biped)
+    if options is None:
+        options = GaitOptions(**kwargs)  # type: ignore[arg-type]
+    return solve_problem(GaitProblem(biped, options))
+
+
+# -- command line ---------------------------------------------------------------------
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m pinbiped.optimize", description=__doc__.splitlines()[0])
+    p.add_argument("--urdf", help="biped URDF (default: the shipped Table 1 model)")
+    p.add_argument("--period", type=_positive, default=0.6, help="step period T [s] (0.6)")
+    p.add_argument("--step-length", type=_positive, default=0.35, help="step length [m] (0.35)")
+    p.add_argument("--slope", type=float, default=0.0, help="ground slope, + downhill [deg] (0)")
+    p.add_argument(
+        "--lock-knee",
+        choices=LOCK_MODES,
+        default="none",
+        help="none: knees free; stance: θ2 ≡ θ1 (paper Fig. 8); both: compass gait",
+    )
+    p.add_argument("--segments", type=int, default=1, help="Hermite subsections m (1)")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results/)")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    return p
+
+
+def _summary(gait: Gait, path: Path) -> str:
+    s, p = gait.solver, gait.problem
+    verdict = "converged" if s.success else "NOT converged"
+    lines = [
+        f"model {gait.model['name']}: T = {p['period']:g} s, step {p['step_length']:g} m, "
+        f"slope {np.degrees(p['slope']):g} deg, knee lock {p['lock_knee']}, "
+        f"{p['segments']} segment(s)",
+        f"J = {gait.J:.10g} N^2 m^2 s",
+        f"{verdict}: {s.message} (status {s.status}); {s.iterations} iterations, "
+        f"{s.seconds:.2f} s; constraint violation {s.constraint_violation:.1e}, "
+        f"optimality {s.optimality:.1e}",
+    ]
+    v = gait.verification
+    if v:
+        lines.append(
+            f"forward dynamics: max angle error {v['forward_max_angle_error']:.1e} rad, "
+            f"touchdown time error {v['touchdown_time_error']:.1e} s, "
+            f"lowest toe height in the step {v['forward_min_toe_height']:.1e} m"
+        )
+    lines.append(f"wrote {path}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: 0 converged, 1 not converged, 2 bad input."""
+    args = _parser().parse_args(argv)
+    try:
+        urdf = args.urdf if args.urdf is not None else str(shipped_urdf())
+        biped = Biped.from_urdf(urdf)
+        options = GaitOptions(
+            period=args.period,
+            step_length=args.step_length,
+            slope=float(np.radians(args.slope)),
+            lock_knee=args.lock_knee,
+            segments=args.segments,
+        )
+        if args.out.exists() and not args.out.is_dir():
+            raise InputError(f"--out {args.out}: exists and is not a folder")
+        problem = GaitProblem(biped, options)
+        problem.initial_guess()  # reachability of the step, before any work
+    except PinbipedError as exc:
+        print(f"pinbiped.optimize: error: {exc}", file=sys.stderr)
+        return 2
+    from .simulate import confirm_plan  # the check of the plan, after the solve
+
+    solution = solve_problem(problem)
+    gait = solution.gait(urdf)
+    gait.verification = confirm_plan(problem, solution.x)
+    path = gait.write(args.out / "gait.json")
+    if not args.quiet:
+        print(_summary(gait, path))
+    return 0 if gait.solver.success else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,370 @@
+"""The optimal gait as a nonlinear program in the Hermite knot coefficients.
+
+Decision vector x: the scaled knot coefficients C (Eq. 10, see
+:mod:`pinbiped.hermite`) left free by the constraints that are linear in them,
+C = Z x + z0: the foot exchange of the angles (Eq. 4) and, with locked knees,
+θ2 ≡ θ1 (stance) and θ4 ≡ θ3 (swing). What remains:
+
+* objective, Eq. (7): J = Σ_i k_wi ∫ u_i² dt, Gauss-Legendre quadrature per
+  subsection, u from ``pin.rnea`` (Eq. 1 and 8); exact gradient and a
+  Gauss-Newton Hessian from ``pin.computeRNEADerivatives``;
+* equalities: the swing toe lands at the step length along the ground, and
+  the cyclic rate condition θ'(0) = impact(θ(T), θ'(T)) (Eq. 5-6);
+* inequalities: toe clearance above the ground at interior check times
+  (nonlinear), knee flexion at every check time (linear).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import null_space
+
+from .errors import InputError
+from .hermite import N_DERIV, HermiteBasis
+from .impact import impact, rate_map_derivatives, rate_map_second_derivatives
+from .model import N_LINKS, Biped, exchange_angles
+
+__all__ = ["LOCK_MODES", "GaitOptions", "GaitProblem"]
+
+LOCK_MODES = ("none", "stance", "both")
+_LOCKED_PAIRS = {"none": (), "stance": ((0, 1),), "both": ((0, 1), (2, 3))}  # θ_b ≡ θ_a
+
+
+@dataclass(frozen=True)
+class GaitOptions:
+    """The problem's settings; the defaults are the paper's benchmark.
+
+    Attributes:
+        period: Step period T [s].
+        step_length: Distance from the stance ankle to the landing toe along the ground [m].
+        slope: Ground slope, positive downhill [rad].
+        lock_knee: "none", "stance" (θ2 ≡ θ1, paper Fig. 8) or "both" (compass gait).
+        weights: k_wi of Eq. (7) for u1..u4 [-]. A locked knee's torque is a
+            reaction of the lock, not an input, and is left out of J.
+        segments: Hermite subsections m [-].
+        quadrature: Gauss-Legendre points per subsection [-].
+        checks: Check intervals: constraints sampled at t_k = k T / checks [-].
+    """
+
+    period: float = 0.6
+    step_length: float = 0.35
+    slope: float = 0.0
+    lock_knee: str = "none"
+    weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    segments: int = 1
+    quadrature: int = 30
+    checks: int = 24
+
+    def __post_init__(self) -> None:
+        def bad(what: str) -> InputError:
+            return InputError(what)
+
+        if not (np.isfinite(self.period) and self.period > 0):
+            raise bad(f"period must be a positive number of seconds, got {self.period}")
+        if not (np.isfinite(self.step_length) and self.step_length > 0):
+            raise bad(f"step length must be a positive number of metres, got {self.step_length}")
+        if not (np.isfinite(self.slope) and abs(self.slope) < np.pi / 4):
+            raise bad(f"slope must be within ±45° (±0.785 rad), got {self.slope} rad")
+        if self.lock_knee not in LOCK_MODES:
+            raise bad(f"lock_knee must be one of {', '.join(LOCK_MODES)}, got {self.lock_knee!r}")
+        w = np.asarray(self.weights, dtype=float)
+        if w.shape != (N_LINKS,) or not np.all(np.isfinite(w)) or np.any(w < 0) or not w.any():
+            raise bad(f"weights must be 4 non-negative numbers, not all zero, got {self.weights}")
+        if int(self.segments) != self.segments or self.segments < 1:
+            raise bad(f"segments must be a positive integer, got {self.segments}")
+        if self.quadrature < 2 or self.checks < 2:
+            raise bad("quadrature and checks need at least 2 points")
+
+    @property
+    def effective_weights(self) -> np.ndarray:
+        """k_wi with the locked knees' torques (lock reactions) removed."""
+        w = np.array(self.weights, dtype=float)
+        for _, b in _LOCKED_PAIRS[self.lock_knee]:
+            w[b] = 0.0
+        return w
+
+
+@dataclass
+class _Evaluation:
+    """Torques and their Jacobian at the quadrature points for one x."""
+
+    tau: np.ndarray  # (n_t, 4) [N m]
+    dtau: np.ndarray  # (n_t, 4, n_x)
+
+
+@dataclass
+class GaitProblem:
+    """The benchmark gait problem for one biped and one set of options."""
+
+    biped: Biped
+    options: GaitOptions = field(default_factory=GaitOptions)
+
+    def __post_init__(self) -> None:
+        opt = self.options
+        self.basis = HermiteBasis(opt.period, opt.segments)
+        self.n_z = (opt.segments + 1) * N_DERIV * N_LINKS
+        self.Z, self.z0 = self._parameterisation()
+        self.n_x = self.Z.shape[1]
+        self.normal = np.array([np.sin(opt.slope), np.cos(opt.slope)])
+        self.target = opt.step_length * np.array([np.cos(opt.slope), -np.sin(opt.slope)])
+        self.weights = opt.effective_weights
+        # Quadrature (Gauss-Legendre on each subsection).
+        nodes, w = np.polynomial.legendre.leggauss(opt.quadrature)
+        h = self.basis.h
+        self.t_quad = np.concatenate([j * h + (nodes + 1) * h / 2 for j in range(opt.segments)])
+        self.w_quad = np.tile(w * h / 2, opt.segments)
+        self._q_maps = [self._joint_map(self.t_quad, d) for d in range(3)]
+        # Check times t_k = k T / checks.
+        self.t_check = np.linspace(0.0, opt.period, opt.checks + 1)
+        self._clear_map = self._joint_map(self.t_check[1:-1], 0)
+        # Knot maps: θ(T), θ'(T), θ'(0) as affine functions of x.
+        m = opt.segments
+        self._theta_end = self._knot_map(m, 0)
+        self._rate_end = self._knot_map(m, 1)
+        self._rate_start = self._knot_map(0, 1)
+        self._n_rate_rows = self._rate_rows()
+        self._cache_key: bytes | None = None
+        self._cache: _Evaluation | None = None
+
+    # -- parameterisation ---------------------------------------------------------
+
+    def _index(self, knot: int, deriv: int, angle: int) -> int:
+        return (knot * N_DERIV + deriv) * N_LINKS + angle
+
+    def _parameterisation(self) -> tuple[np.ndarray, np.ndarray]:
+        """Null-space basis Z and particular z0 of the linear equalities on C."""
+        m = self.options.segments
+        rows, rhs = [], []
+        shift = exchange_angles(np.zeros(N_LINKS))
+        for a in range(N_LINKS):  # θ(0) = exchange(θ(T)): θ_a(0) - θ_{3-a}(T) = shift_a
+            row = np.zeros(self.n_z)
+            row[self._index(0, 0, a)] = 1.0
+            row[self._index(m, 0, N_LINKS - 1 - a)] = -1.0
+            rows.append(row)
+            rhs.append(shift[a])
+        for a, b in _LOCKED_PAIRS[self.options.lock_knee]:
+            for j in range(m + 1):
+                for k in range(N_DERIV):
+                    row = np.zeros(self.n_z)
+                    row[self._index(j, k, b)] = 1.0
+                    row[self._index(j, k, a)] = -1.0
+                    rows.append(row)
+                    rhs.append(0.0)
+        e, f = np.array(rows), np.array(rhs)
+        z0 = np.linalg.lstsq(e, f, rcond=None)[0]
+        return null_space(e), z0
+
+    def _knot_map(self, knot: int, deriv: int) -> tuple[np.ndarray, np.ndarray]:
+        """(G, g) with θ^(deriv)(t_knot) = G x + g [rad/s^deriv]."""
+        idx = [self._index(knot, deriv, a) for a in range(N_LINKS)]
+        scale = self.basis.h**deriv
+        return self.Z[idx] / scale, self.z0[idx] / scale
+
+    def _joint_map(self, t: np.ndarray, deriv: int) -> tuple[np.ndarray, np.ndarray]:
+        """(G, g) of shapes (n_t, 4, n_x), (n_t, 4): joint q^(deriv)(t) = G x + g."""
+        e = np.kron(self.basis.matrix(t, deriv), np.eye(N_LINKS))  # vec θ^(d) = e z
+        s_inv = self.biped.S_inv
+        g_mat = np.einsum("ij,njx->nix", s_inv, (e @ self.Z).reshape(len(t), N_LINKS, -1))
+        g_off = (e @ self.z0).reshape(len(t), N_LINKS)
+        if deriv == 0:
+            g_off = g_off - self.biped.theta_offset
+        return g_mat, g_off @ s_inv.T
+
+    def _rate_rows(self) -> np.ndarray:
+        """Orthonormal rows N^T selecting the rate conditions not implied by the locks."""
+        locked = _LOCKED_PAIRS[self.options.lock_knee]
+        if not locked:
+            return np.eye(N_LINKS)
+        lock = np.zeros((len(locked), N_LINKS))
+        for r, (a, b) in enumerate(locked):
+            lock[r, a], lock[r, b] = -1.0, 1.0
+        return null_space(lock).T
+
+    def coefficients(self, x: np.ndarray) -> np.ndarray:
+        """Scaled knot coefficients C (m+1, 4, 4) of x."""
+        return (self.Z @ x + self.z0).reshape(self.options.segments + 1, N_DERIV, N_LINKS)
+
+    def knots(self, x: np.ndarray) -> np.ndarray:
+        """Knot derivatives θ^(k)(t_j) (m+1, 4, 4) [rad/s^k]."""
+        return self.basis.derivatives(self.coefficients(x))
+
+    def x_from_knots(self, knots: np.ndarray) -> np.ndarray:
+        """Least-squares x for given knot derivatives (m+1, 4, 4)."""
+        z = self.basis.coefficients(knots).ravel()
+        return self.Z.T @ (z - self.z0)
+
+    # -- objective --------------------------------------------------------------------
+
+    def _evaluate(self, x: np.ndarray) -> _Evaluation:
+        key = x.tobytes()
+        if self._cache_key == key and self._cache is not None:
+            return self._cache
+        model, data = self.biped.model, self.biped.data
+        (g0, o0), (g1, o1), (g2, o2) = self._q_maps
+        q, v, a = g0 @ x + o0, g1 @ x + o1, g2 @ x + o2
+        n_t = len(self.t_quad)
+        tau = np.empty((n_t, N_LINKS))
+        dtau = np.empty((n_t, N_LINKS, self.n_x))
+        for n in range(n_t):
+            dq, dv, mass = pin.computeRNEADerivatives(model, data, q[n], v[n], a[n])
+            tau[n] = data.tau
+            dtau[n] = dq @ g0[n] + dv @ g1[n] + mass @ g2[n]
+        self._cache_key, self._cache = key, _Evaluation(tau, dtau)
+        return self._cache
+
+    def objective(self, x: np.ndarray) -> float:
+        """J of Eq. (7) [N² m² s]."""
+        tau = self._evaluate(x).tau
+        return float(self.w_quad @ (tau**2 @ self.weights))
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """dJ/dx, exact."""
+        ev = self._evaluate(x)
+        return 2.0 * np.einsum("n,ni,nix->x", self.w_quad, ev.tau * self.weights, ev.dtau)
+
+    def gauss_newton_hessian(self, x: np.ndarray) -> np.ndarray:
+        """2 Σ w (du/dx)ᵀ K_w (du/dx): the objective's Hessian without the residual term."""
+        ev = self._evaluate(x)
+        wd = ev.dtau * (self.w_quad[:, None] * self.weights[None, :])[:, :, None]
+        return 2.0 * np.einsum("nix,niy->xy", wd, ev.dtau)
+
+    def torques(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Joint torques u(t) (n_t x 4), paper sign [N m]."""
+        q, v, a = (self.joint_trajectory(t, x, d) for d in range(3))
+        model, data = self.biped.model, self.biped.data
+        tau = np.array([pin.rnea(model, data, q[n], v[n], a[n]) for n in range(len(q))])
+        return np.asarray(self.biped.torques_to_paper(tau))
+
+    def joint_trajectory(self, t: np.ndarray, x: np.ndarray, deriv: int = 0) -> np.ndarray:
+        """Joint coordinates q^(deriv)(t) (n_t x 4)."""
+        g, o = self._joint_map(np.atleast_1d(t), deriv)
+        return np.asarray(g @ x + o)
+
+    # -- constraints --------------------------------------------------------------------
+
+    def _toe(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Toe (x, z) [m] and its 2 x 4 Jacobian at joint coordinates q."""
+        model, data = self.biped.model, self.biped.data
+        jac = pin.computeFrameJacobian(model, data, q, self.biped.toe_id, pin.LOCAL_WORLD_ALIGNED)
+        return data.oMf[self.biped.toe_id].translation[[0, 2]].copy(), jac[[0, 2]]
+
+    def _end_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        (ge, oe), (gr, orr) = self._theta_end, self._rate_end
+        return ge @ x + oe, gr @ x + orr
+
+    def equality(self, x: np.ndarray) -> np.ndarray:
+        """Touchdown at the step length (2) and cyclic rates (Eq. 5-6) [m, rad/s]."""
+        theta_e, rate_e = self._end_state(x)
+        toe, _ = self._toe(self.biped.to_joint(theta_e))
+        g0, o0 = self._rate_start
+        after = impact(self.biped, theta_e, rate_e, self.options.lock_knee).velocity_after
+        return np.concatenate([toe - self.target, self._n_rate_rows @ (g0 @ x + o0 - after)])
+
+    def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`equality`."""
+        theta_e, rate_e = self._end_state(x)
+        (ge, _), (gr, _), (g0, _) = self._theta_end, self._rate_end, self._rate_start
+        _, jac = self._toe(self.biped.to_joint(theta_e))
+        r, d_r = rate_map_derivatives(self.biped, theta_e, self.options.lock_knee)
+        d_angles = np.einsum("jab,b->aj", d_r, rate_e)  # ∂θ'+_a / ∂θ_j
+        d_rates = r
+        toe_rows = jac @ self.biped.S_inv @ ge
+        rate_rows = self._n_rate_rows @ (g0 - d_angles @ ge - d_rates @ gr)
+        return np.vstack([toe_rows, rate_rows])
+
+    def clearance(self, x: np.ndarray) -> np.ndarray:
+        """Swing-toe height above the ground at the interior check times [m]."""
+        g, o = self._clear_map
+        return np.array([self.normal @ self._toe(qk)[0] for qk in g @ x + o])
+
+    def clearance_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`clearance`."""
+        g, o = self._clear_map
+        q = g @ x + o
+        return np.array([self.normal @ self._toe(q[k])[1] @ g[k] for k in range(len(q))])
+
+    def _point_hessians(self, q: np.ndarray) -> np.ndarray:
+        """Second derivatives of the toe (x, z) w.r.t. the absolute angles (2 x 4, diagonal).
+
+        Each link vector r_i = p_{i+1} - p_i turns with θ_i alone, so
+        ∂²p/∂θ_i∂θ_j = 0 for i != j and ∂²p/∂θ_i² = -r_i.
+        """
+        model, data = self.biped.model, self.biped.data
+        pin.framesForwardKinematics(model, data, q)
+        pts = [data.oMi[j].translation[[0, 2]] for j in range(1, N_LINKS + 1)]
+        pts.append(data.oMf[self.biped.toe_id].translation[[0, 2]])
+        return -np.diff(np.array(pts), axis=0).T
+
+    def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ_r v_r ∇² equality_r(x).
+
+        Toe rows: exact (see :meth:`_point_hessians`). Rate rows: the impact
+        map θ'+ = R(θ-) θ'- is linear in θ'-; R's second derivatives are
+        central differences.
+        """
+        theta_e, rate_e = self._end_state(x)
+        (ge, _), (gr, _) = self._theta_end, self._rate_end
+        curv = v[:2] @ self._point_hessians(self.biped.to_joint(theta_e))
+        h_theta = ge.T @ (curv[:, None] * ge)
+        mu = self._n_rate_rows.T @ v[2:]  # the rate rows are R (θ'(0) - R(θ_e) θ'_e)
+        _, d_r = rate_map_derivatives(self.biped, theta_e, self.options.lock_knee)
+        d2_r = rate_map_second_derivatives(self.biped, theta_e, self.options.lock_knee)
+        h8 = np.zeros((2 * N_LINKS, 2 * N_LINKS))
+        h8[:N_LINKS, :N_LINKS] = -np.einsum("a,jkab,b->jk", mu, d2_r, rate_e)
+        h8[:N_LINKS, N_LINKS:] = -np.einsum("a,jab->jb", mu, d_r)
+        h8[N_LINKS:, :N_LINKS] = h8[:N_LINKS, N_LINKS:].T
+        g8 = np.vstack([ge, gr])
+        return np.asarray(h_theta + g8.T @ h8 @ g8)
+
+    def clearance_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ_k v_k ∇² clearance_k(x), exact."""
+        g, o = self._clear_map
+        q = g @ x + o
+        out = np.zeros((self.n_x, self.n_x))
+        for k in range(len(q)):
+            g_theta = self.biped.S @ g[k]
+            curv = v[k] * (self.normal @ self._point_hessians(q[k]))
+            out += g_theta.T @ (curv[:, None] * g_theta)
+        return out
+
+    def knee_flexion(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) with A x <= b: θ2 - θ1 <= 0 and θ3 - θ4 <= 0 at the check times."""
+        e = np.kron(self.basis.matrix(self.t_check, 0), np.eye(N_LINKS))
+        theta_z = (e @ self.Z).reshape(len(self.t_check), N_LINKS, -1)
+        theta_o = (e @ self.z0).reshape(len(self.t_check), N_LINKS)
+        rows = np.concatenate([theta_z[:, 1] - theta_z[:, 0], theta_z[:, 2] - theta_z[:, 3]])
+        offs = np.concatenate([theta_o[:, 1] - theta_o[:, 0], theta_o[:, 2] - theta_o[:, 3]])
+        keep = np.abs(rows).max(axis=1) > 1e-12  # a locked knee's rows vanish
+        a, b = rows[keep], -offs[keep]
+        # The foot exchange makes the rows at t = 0 repeat those at t = T.
+        _, unique = np.unique(np.round(np.column_stack([a, b]), 12), axis=0, return_index=True)
+        unique.sort()
+        return a[unique], b[unique]
+
+    # -- starting point -------------------------------------------------------------
+
+    def initial_guess(self) -> np.ndarray:
+        """Straight legs at touchdown, angles linear in time between the two postures."""
+        links = self.biped.links
+        stance_leg = links[0].length + links[1].length
+        swing_leg = links[2].length + links[3].length
+        half = self.options.step_length / 2
+        if half >= min(stance_leg, swing_leg):
+            raise InputError(
+                f"step length {self.options.step_length} m is out of reach of legs "
+                f"{stance_leg:.3f} m and {swing_leg:.3f} m long"
+            )
+        hip = self.target / 2 + np.sqrt(stance_leg**2 - half**2) * self.normal
+        up = np.arctan2(hip[0], hip[1])
+        down = np.arctan2(self.target[0] - hip[0], self.target[1] - hip[1]) % (2 * np.pi)
+        theta_e = np.array([up, up, down, down])
+        theta_b = exchange_angles(theta_e)
+        m = self.options.segments
+        knots = np.zeros((m + 1, N_DERIV, N_LINKS))
+        for j, t in enumerate(self.basis.knot_times):
+            knots[j, 0] = theta_b + (theta_e - theta_b) * t / self.options.period
+            knots[j, 1] = (theta_e - theta_b) / self.options.period
+        return self.x_from_knots(knots)

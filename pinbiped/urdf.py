@@ -1,0 +1,198 @@
+"""Biped URDFs written from a table of segment parameters (with yourdfpy).
+
+The URDF describes the swing-phase chain of the paper's Fig. 2, rooted at the
+stance foot: ``stance_ankle`` -> stance shank -> ``stance_knee`` -> stance thigh
+-> ``hip`` -> swing thigh -> ``swing_knee`` -> swing shank -> ``swing_toe``.
+All joints are revolute about +y (the x-z plane is sagittal) so that q holds
+one angle per joint; at q = 0 the biped stands straight on its stance leg with
+the swing leg hanging. Run ``python -m pinbiped.urdf DIR`` to regenerate the
+shipped files.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from lxml import etree
+from yourdfpy import URDF
+from yourdfpy.urdf import (
+    Color,
+    Cylinder,
+    Geometry,
+    Inertial,
+    Joint,
+    Limit,
+    Link,
+    Material,
+    Robot,
+    Sphere,
+    Visual,
+)
+
+__all__ = ["TABLE1", "TABLE1_ROD", "LegTable", "Segment", "biped_urdf", "main"]
+
+_JOINT_LIMIT = 2.0 * np.pi  # rad: wide revolute limits, one angle per joint
+_LINK_RADIUS = 0.02  # m, visual only
+_JOINT_RADIUS = 0.035  # m, visual only
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One leg segment (thigh or shank), as in the paper's Table 1.
+
+    Attributes:
+        length: Joint-to-joint length l [m].
+        mass: Mass m [kg].
+        com_from_upper_joint: Distance a from the upper joint (hip for a thigh,
+            knee for a shank) to the centre of mass, along the segment [m].
+        inertia: Moment of inertia about the centre of mass, about the
+            sagittal axis [kg m^2].
+    """
+
+    length: float
+    mass: float
+    com_from_upper_joint: float
+    inertia: float
+
+    def as_uniform_rod(self) -> Segment:
+        """The same segment with the inertia of a uniform rod, m l^2 / 12."""
+        return Segment(
+            self.length, self.mass, self.com_from_upper_joint, self.mass * self.length**2 / 12.0
+        )
+
+
+@dataclass(frozen=True)
+class LegTable:
+    """Segment parameters of one leg; both legs are identical."""
+
+    name: str
+    thigh: Segment
+    shank: Segment
+
+
+TABLE1 = LegTable(
+    name="biped4",
+    thigh=Segment(length=0.45, mass=0.8, com_from_upper_joint=0.15, inertia=0.135),
+    shank=Segment(length=0.45, mass=0.4, com_from_upper_joint=0.2, inertia=0.067),
+)
+"""The paper's Table 1, verbatim."""
+
+TABLE1_ROD = LegTable(
+    name="biped4_rod", thigh=TABLE1.thigh.as_uniform_rod(), shank=TABLE1.shank.as_uniform_rod()
+)
+"""Table 1 with uniform-rod inertias m l^2 / 12 (the table's 10x is likely a slip)."""
+
+
+def _origin(z: float = 0.0, flip: bool = False) -> np.ndarray:
+    """Homogeneous transform: translation z along local +z, optionally rotated pi about y."""
+    tf = np.eye(4)
+    if flip:
+        tf[:3, :3] = np.diag([-1.0, 1.0, -1.0])
+    tf[2, 3] = z
+    return tf
+
+
+def _from_lower(seg: Segment) -> float:
+    """Distance of the centre of mass from the lower joint [m], free of round-off noise."""
+    return round(seg.length - seg.com_from_upper_joint, 12)
+
+
+def _link(name: str, seg: Segment, com_from_origin: float, color: Material) -> Link:
+    """A leg link along its local +z from its joint, with inertia and visuals."""
+    i_axial = 0.01 * seg.inertia  # about the link axis: irrelevant in the plane, > 0
+    inertia = np.diag([seg.inertia, seg.inertia, i_axial])
+    visuals = [
+        Visual(
+            name=f"{name}_rod",
+            origin=_origin(seg.length / 2.0),
+            geometry=Geometry(cylinder=Cylinder(radius=_LINK_RADIUS, length=seg.length)),
+            material=color,
+        ),
+        Visual(
+            name=f"{name}_joint",
+            origin=_origin(0.0),
+            geometry=Geometry(sphere=Sphere(radius=_JOINT_RADIUS)),
+            material=color,
+        ),
+    ]
+    return Link(
+        name=name,
+        inertial=Inertial(origin=_origin(com_from_origin), mass=seg.mass, inertia=inertia),
+        visuals=visuals,
+    )
+
+
+def _revolute(name: str, parent: str, child: str, origin: np.ndarray) -> Joint:
+    return Joint(
+        name=name,
+        type="revolute",
+        parent=parent,
+        child=child,
+        origin=origin,
+        axis=np.array([0.0, 1.0, 0.0]),
+        limit=Limit(effort=1000.0, velocity=100.0, lower=-_JOINT_LIMIT, upper=_JOINT_LIMIT),
+    )
+
+
+def biped_urdf(table: LegTable) -> str:
+    """The URDF text of the 4-link biped described by ``table``."""
+    stance = Material(name="stance", color=Color(rgba=np.array([0.2, 0.4, 0.8, 1.0])))
+    swing = Material(name="swing", color=Color(rgba=np.array([0.85, 0.35, 0.2, 1.0])))
+    thigh, shank = table.thigh, table.shank
+    toe = Link(
+        name="swing_toe",
+        visuals=[
+            Visual(
+                name="swing_toe_ball",
+                origin=_origin(0.0),
+                geometry=Geometry(sphere=Sphere(radius=_JOINT_RADIUS)),
+                material=swing,
+            )
+        ],
+    )
+    links = [
+        Link(name="stance_foot"),
+        # Chain order; each link is directed along the chain, so the stance
+        # segments have their upper joint at their far end.
+        _link("stance_shank", shank, _from_lower(shank), stance),
+        _link("stance_thigh", thigh, _from_lower(thigh), stance),
+        _link("swing_thigh", thigh, thigh.com_from_upper_joint, swing),
+        _link("swing_shank", shank, shank.com_from_upper_joint, swing),
+        toe,
+    ]
+    joints = [
+        _revolute("stance_ankle", "stance_foot", "stance_shank", _origin(0.0)),
+        _revolute("stance_knee", "stance_shank", "stance_thigh", _origin(shank.length)),
+        _revolute("hip", "stance_thigh", "swing_thigh", _origin(thigh.length, flip=True)),
+        _revolute("swing_knee", "swing_thigh", "swing_shank", _origin(thigh.length)),
+        Joint(
+            name="swing_toe_joint",
+            type="fixed",
+            parent="swing_shank",
+            child="swing_toe",
+            origin=_origin(shank.length),
+        ),
+    ]
+    materials = [stance, swing]
+    robot = Robot(name=table.name, links=links, joints=joints, materials=materials)
+    tree = URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml()
+    # yourdfpy's write_xml_string drops its keyword arguments: pretty-print here.
+    return etree.tostring(tree, pretty_print=True, xml_declaration=True, encoding="UTF-8").decode()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write ``biped4.urdf`` and ``biped4_rod.urdf`` into a folder."""
+    parser = argparse.ArgumentParser(prog="python -m pinbiped.urdf", description=main.__doc__)
+    parser.add_argument("out", type=Path, nargs="?", default=Path("urdf"), help="folder")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for table in (TABLE1, TABLE1_ROD):
+        (args.out / f"{table.name}.urdf").write_text(biped_urdf(table))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
