@@ -7,7 +7,6 @@ URDF -> :class:`Biped` (Pinocchio models) -> :class:`GaitProblem` ->
 from .errors import InputError, ModelError, PinbipedError, SolverError
 from .gait import Gait
 from .model import Biped
-from .optimize import Solution, solve, solve_problem
 from .paths import shipped_urdf
 from .problem import GaitOptions, GaitProblem
 
@@ -25,3 +24,15 @@ __all__ = [
     "solve",
     "solve_problem",
 ]
+
+_LAZY = {"Solution", "solve", "solve_problem"}
+
+
+def __getattr__(name: str) -> object:
+    # Imported on first use so that ``python -m pinbiped.optimize`` finds the
+    # module unimported (runpy warns otherwise).
+    if name in _LAZY:
+        from . import optimize
+
+        return getattr(optimize, name)
+    raise AttributeError(f"module 'pinbiped' has no attribute {name!r}")

@@ -122,7 +122,8 @@ class Biped:
                 )
         if not model.existFrame(TOE_FRAME):
             raise ModelError(
-                f"{self.source}: no {TOE_FRAME!r} frame (a link fixed to the swing shank at the toe)"
+                f"{self.source}: no {TOE_FRAME!r} frame (a link fixed to the swing shank"
+                " at the toe)"
             )
         if self.model.frames[self.model.getFrameId(TOE_FRAME)].parentJoint != N_LINKS:
             raise ModelError(f"{self.source}: {TOE_FRAME!r} is not attached to the swing shank")

@@ -1,0 +1,78 @@
+"""Biped loading, parameters read back, angle conventions and the foot exchange."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pinbiped import Biped, ModelError
+from pinbiped.model import exchange_angles, exchange_rates
+
+from .conftest import TABLE1
+
+
+def test_links_read_back_table1(biped: Biped) -> None:
+    for key, values in TABLE1.items():
+        got = [getattr(link, key) for link in biped.links]
+        np.testing.assert_allclose(got, values, atol=1e-12, err_msg=key)
+
+
+def test_rod_variant_inertias(rod_biped: Biped) -> None:
+    got = [link.inertia for link in rod_biped.links]
+    np.testing.assert_allclose(got, [0.00675, 0.0135, 0.0135, 0.00675], atol=1e-12)
+
+
+def test_two_models(biped: Biped) -> None:
+    assert (biped.model.nq, biped.model.nv) == (4, 4)
+    assert (biped.impact_model.nq, biped.impact_model.nv) == (6, 6)
+
+
+def test_standing_posture_is_zero_joint_angles(biped: Biped) -> None:
+    np.testing.assert_allclose(biped.to_absolute(np.zeros(4)), [0, 0, np.pi, np.pi], atol=1e-12)
+    pts = biped.points(np.array([0, 0, np.pi, np.pi]))
+    np.testing.assert_allclose(pts[:, 1], [0, 0.45, 0.9, 0.45, 0.0], atol=1e-12)
+
+
+def test_absolute_joint_round_trip_and_link_directions(biped: Biped) -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        theta = rng.uniform(-1, 1, 4) + np.array([0, 0, np.pi, np.pi])
+        np.testing.assert_allclose(biped.to_absolute(biped.to_joint(theta)), theta, atol=1e-12)
+        pts = biped.points(theta)
+        d = np.diff(pts, axis=0)
+        # Link i points along (sin θ_i, cos θ_i), benchmark conventions.
+        np.testing.assert_allclose(
+            d / 0.45, np.column_stack([np.sin(theta), np.cos(theta)]), atol=1e-12
+        )
+        # Knee flexion: stance knee θ2 - θ1 is the joint angle q2.
+        assert np.isclose(biped.to_joint(theta)[1], theta[1] - theta[0])
+
+
+def test_foot_exchange_branch_and_geometry(biped: Biped) -> None:
+    a = np.arcsin(0.175 / 0.9)
+    theta = np.array([a, a, np.pi - a, np.pi - a])  # straight legs at touchdown
+    after = exchange_angles(theta)
+    np.testing.assert_allclose(after, [-a, -a, np.pi + a, np.pi + a], atol=1e-12)
+    # No link turns a full revolution: every angle changes by less than π.
+    assert np.all(np.abs(after - theta) < np.pi)
+    # The new swing toe is where the old stance ankle was, seen from the new stance toe.
+    np.testing.assert_allclose(biped.toe(after), -biped.toe(theta), atol=1e-12)
+    np.testing.assert_allclose(exchange_angles(after), theta, atol=1e-12)  # an involution
+    np.testing.assert_allclose(exchange_rates([1, 2, 3, 4]), [4, 3, 2, 1])
+
+
+@pytest.mark.parametrize(
+    ("xml", "words"),
+    [
+        ("<robot name='x'><link name='a'/", "not a URDF"),
+        (
+            "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'>"
+            "<parent link='a'/><child link='b'/><axis xyz='0 1 0'/>"
+            "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+            "exactly 4 revolute joints",
+        ),
+    ],
+)
+def test_bad_urdfs_are_refused(xml: str, words: str) -> None:
+    with pytest.raises(ModelError, match=words):
+        Biped(xml)

@@ -1,0 +1,135 @@
+"""The optimiser end to end: the CLI on the benchmark, bad input, and a multi-start check."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem
+from pinbiped.model import exchange_angles
+from pinbiped.optimize import main
+
+CONTRACT = {
+    "model": ["name", "urdf", "links"],
+    "problem": ["period", "step_length", "slope", "lock_knee", "weights", "segments"],
+    "solver": [
+        "method",
+        "success",
+        "status",
+        "message",
+        "iterations",
+        "seconds",
+        "constraint_violation",
+    ],
+    "knots": ["t", "theta", "dtheta", "ddtheta", "dddtheta"],
+    "samples": ["t", "theta", "dtheta", "ddtheta", "torque", "toe", "ground_reaction"],
+    "impact": ["impulse", "velocity_before", "velocity_after", "kinetic_energy_loss"],
+    "verification": [
+        "forward_max_angle_error",
+        "forward_max_velocity_error",
+        "touchdown_time_error",
+    ],
+}
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "pinbiped.optimize", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_benchmark(tmp_path: Path) -> None:
+    out = tmp_path / "res"
+    proc = _run("--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "J = " in proc.stdout and "converged" in proc.stdout
+    g = json.loads((out / "gait.json").read_text())
+    assert g["format"] == "pinbiped.gait/1"
+    for key, subkeys in CONTRACT.items():
+        assert set(subkeys) <= set(g[key]), key
+    assert g["solver"]["success"] and g["solver"]["constraint_violation"] <= 1e-8
+    assert g["solver"]["optimality"] <= 1e-6
+    assert g["problem"]["period"] == 0.6 and g["problem"]["lock_knee"] == "none"
+    s, k = {n: np.array(v) for n, v in g["samples"].items()}, g["knots"]
+    assert len(s["t"]) >= 101 and s["t"][0] == 0.0 and np.isclose(s["t"][-1], 0.6)
+    # J is the integral of the squared torques in the file.
+    assert np.isclose(np.trapezoid((s["torque"] ** 2).sum(axis=1), s["t"]), g["J"], rtol=1e-3)
+    # Touchdown at the step length; cyclic angles and rates.
+    np.testing.assert_allclose(s["toe"][-1], [0.35, 0.0], atol=1e-9)
+    np.testing.assert_allclose(s["toe"][0], [-0.35, 0.0], atol=1e-9)
+    np.testing.assert_allclose(k["theta"][0], exchange_angles(k["theta"][-1]), atol=1e-12)
+    np.testing.assert_allclose(k["dtheta"][0], g["impact"]["velocity_after"], atol=1e-8)
+    np.testing.assert_allclose(k["dtheta"][-1], g["impact"]["velocity_before"], atol=1e-12)
+    # Knees flex only; the toe clears the ground; the stance foot is pressed down.
+    assert np.all(s["theta"][:, 1] - s["theta"][:, 0] <= 1e-9)
+    assert np.all(s["theta"][:, 3] - s["theta"][:, 2] >= -1e-9)
+    assert s["toe"][1:-1, 1].min() >= -1e-6
+    assert g["impact"]["kinetic_energy_loss"] > 0 and g["impact"]["impulse"][1] > 0
+    # The plan walks: feed-forward simulation reproduces it (paper Fig. 10).
+    v = g["verification"]
+    assert v["forward_max_angle_error"] <= 1e-5
+    assert abs(v["touchdown_time_error"]) <= 1e-6
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--period", "-1"], "positive"),
+        (["--lock-knee", "bent"], "invalid choice"),
+        (["--urdf", "nowhere.urdf"], "cannot read"),
+        (["--step-length", "3"], "out of reach"),
+        (["--slope", "60"], "slope"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys, args, words) -> None:
+    out = tmp_path / "res"
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main([*args, "--out", str(out)]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_bad_urdf_exits_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/></robot>")
+    proc = _run("--urdf", str(bad), "--out", str(tmp_path / "res"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "res").exists()
+
+
+def test_not_converged_exits_1_and_still_writes(tmp_path: Path, monkeypatch) -> None:
+    import pinbiped.optimize as opt
+
+    real = opt.solve_problem
+    monkeypatch.setattr(opt, "solve_problem", lambda p: real(p, maxiter=5))
+    assert main(["--out", str(tmp_path), "--quiet"]) == 1
+    g = json.loads((tmp_path / "gait.json").read_text())
+    assert g["solver"]["success"] is False and g["solver"]["status"] == 0
+
+
+@pytest.mark.parametrize("lock", ["none", "stance"])
+@pytest.mark.parametrize("period", [0.5, 0.6])
+def test_default_start_reaches_the_lowest_j_of_many_starts(biped: Biped, lock, period) -> None:
+    problem = GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
+    default = solve_problem(problem)
+    assert default.info.success
+    rng = np.random.default_rng(2026)
+    found = []
+    for _ in range(3):
+        start = problem.initial_guess() + rng.normal(scale=0.3, size=problem.n_x)
+        sol = solve_problem(problem, start)
+        if sol.info.success:
+            found.append(sol.J)
+    assert found, "no random start converged"
+    assert min(found) * (1 + 1e-7) >= default.J, (default.J, found)

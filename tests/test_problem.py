@@ -1,0 +1,72 @@
+"""The gait problem's derivatives against finite differences; its structure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pinbiped import Biped, GaitOptions, GaitProblem
+from pinbiped.model import exchange_angles
+
+
+def _fd(f, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    return np.array([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(len(x))]).T
+
+
+@pytest.fixture(scope="module", params=["none", "stance", "both"])
+def case(request: pytest.FixtureRequest, biped: Biped) -> tuple[GaitProblem, np.ndarray]:
+    problem = GaitProblem(biped, GaitOptions(lock_knee=request.param, segments=2))
+    rng = np.random.default_rng(4)
+    return problem, problem.initial_guess() + 0.05 * rng.normal(size=problem.n_x)
+
+
+def test_gradient(case) -> None:
+    problem, x = case
+    g = problem.gradient(x)
+    np.testing.assert_allclose(g, _fd(problem.objective, x), atol=1e-7 * np.abs(g).max())
+
+
+def test_gauss_newton_hessian_is_the_jacobian_product(case) -> None:
+    problem, x = case
+    h = problem.gauss_newton_hessian(x)
+    assert np.allclose(h, h.T) and np.linalg.eigvalsh(h).min() > -1e-9 * np.abs(h).max()
+
+
+def test_constraint_jacobians(case) -> None:
+    problem, x = case
+    np.testing.assert_allclose(problem.equality_jacobian(x), _fd(problem.equality, x), atol=1e-7)
+    np.testing.assert_allclose(problem.clearance_jacobian(x), _fd(problem.clearance, x), atol=1e-7)
+
+
+def test_constraint_hessians(case) -> None:
+    problem, x = case
+    rng = np.random.default_rng(9)
+    v = rng.normal(size=len(problem.equality(x)))
+    h = problem.equality_hessian(x, v)
+    ref = _fd(lambda y: problem.equality_jacobian(y).T @ v, x, 1e-5)
+    np.testing.assert_allclose(h, ref, atol=1e-4 * (1 + np.abs(h).max()))
+    w = rng.normal(size=len(problem.clearance(x)))
+    h = problem.clearance_hessian(x, w)
+    ref = _fd(lambda y: problem.clearance_jacobian(y).T @ w, x)
+    np.testing.assert_allclose(h, ref, atol=1e-7 * (1 + np.abs(h).max()))
+
+
+def test_objective_is_the_integral_of_squared_torques(case) -> None:
+    problem, x = case
+    t = np.linspace(0, problem.options.period, 20001)
+    u = problem.torques(t, x) * np.sqrt(problem.weights)
+    dense = np.trapezoid((u**2).sum(axis=1), t)
+    assert np.isclose(problem.objective(x), dense, rtol=1e-6)
+
+
+def test_parameterisation_keeps_the_linear_conditions(case) -> None:
+    problem, x = case
+    knots = problem.knots(x)
+    np.testing.assert_allclose(knots[0, 0], exchange_angles(knots[-1, 0]), atol=1e-12)
+    lock = problem.options.lock_knee
+    if lock in ("stance", "both"):
+        np.testing.assert_allclose(knots[:, :, 1], knots[:, :, 0], atol=1e-12)
+    if lock == "both":
+        np.testing.assert_allclose(knots[:, :, 3], knots[:, :, 2], atol=1e-12)
+    a, _ = problem.knee_flexion()
+    assert a.shape[1] == problem.n_x and np.all(np.abs(a).max(axis=1) > 0)
