@@ -26,6 +26,7 @@ from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
 from .problem import LOCK_MODES, GaitOptions, GaitProblem
+from .simulate import confirm_plan
 
 __all__ = ["Solution", "main", "solve", "solve_problem"]
 
@@ -163,9 +164,11 @@ def _summary(gait: Gait, path: Path) -> str:
     ]
     v = gait.verification
     if v:
+        landed = v["touchdown_time_error"]
+        touchdown = "no touchdown by 1.5 T" if landed is None else f"{landed:.1e} s"
         lines.append(
             f"forward dynamics: max angle error {v['forward_max_angle_error']:.1e} rad, "
-            f"touchdown time error {v['touchdown_time_error']:.1e} s, "
+            f"touchdown time error {touchdown}, "
             f"lowest toe height in the step {v['forward_min_toe_height']:.1e} m"
         )
     lines.append(f"wrote {path}")
@@ -192,8 +195,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PinbipedError as exc:
         print(f"pinbiped.optimize: error: {exc}", file=sys.stderr)
         return 2
-    from .simulate import confirm_plan  # the check of the plan, after the solve
-
     solution = solve_problem(problem)
     gait = solution.gait(urdf)
     gait.verification = confirm_plan(problem, solution.x)

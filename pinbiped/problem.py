@@ -27,10 +27,16 @@ from .hermite import N_DERIV, HermiteBasis
 from .impact import impact, rate_map_derivatives, rate_map_second_derivatives
 from .model import N_LINKS, Biped, exchange_angles
 
-__all__ = ["LOCK_MODES", "GaitOptions", "GaitProblem"]
+__all__ = ["LOCK_MODES", "MAX_SLOPE", "GaitOptions", "GaitProblem", "locked_joints"]
 
 LOCK_MODES = ("none", "stance", "both")
+MAX_SLOPE = np.radians(30.0)  # rad
 _LOCKED_PAIRS = {"none": (), "stance": ((0, 1),), "both": ((0, 1), (2, 3))}  # θ_b ≡ θ_a
+
+
+def locked_joints(lock_knee: str) -> tuple[int, ...]:
+    """Joints (0-based) rigid in the swing: stance knee (1); with "both" the swing knee (3) too."""
+    return tuple(b for _, b in _LOCKED_PAIRS[lock_knee])
 
 
 @dataclass(frozen=True)
@@ -59,31 +65,36 @@ class GaitOptions:
     checks: int = 24
 
     def __post_init__(self) -> None:
-        def bad(what: str) -> InputError:
-            return InputError(what)
-
         if not (np.isfinite(self.period) and self.period > 0):
-            raise bad(f"period must be a positive number of seconds, got {self.period}")
+            raise InputError(f"period must be a positive number of seconds, got {self.period}")
         if not (np.isfinite(self.step_length) and self.step_length > 0):
-            raise bad(f"step length must be a positive number of metres, got {self.step_length}")
-        if not (np.isfinite(self.slope) and abs(self.slope) < np.pi / 4):
-            raise bad(f"slope must be within ±45° (±0.785 rad), got {self.slope} rad")
+            raise InputError(
+                f"step length must be a positive number of metres, got {self.step_length}"
+            )
+        if not (np.isfinite(self.slope) and abs(self.slope) <= MAX_SLOPE):
+            raise InputError(
+                f"slope must be within ±{np.degrees(MAX_SLOPE):g}° ({MAX_SLOPE:.4f} rad), "
+                f"got {np.degrees(self.slope):g}°"
+            )
         if self.lock_knee not in LOCK_MODES:
-            raise bad(f"lock_knee must be one of {', '.join(LOCK_MODES)}, got {self.lock_knee!r}")
+            raise InputError(
+                f"lock_knee must be one of {', '.join(LOCK_MODES)}, got {self.lock_knee!r}"
+            )
         w = np.asarray(self.weights, dtype=float)
         if w.shape != (N_LINKS,) or not np.all(np.isfinite(w)) or np.any(w < 0) or not w.any():
-            raise bad(f"weights must be 4 non-negative numbers, not all zero, got {self.weights}")
+            raise InputError(
+                f"weights must be 4 non-negative numbers, not all zero, got {self.weights}"
+            )
         if int(self.segments) != self.segments or self.segments < 1:
-            raise bad(f"segments must be a positive integer, got {self.segments}")
+            raise InputError(f"segments must be a positive integer, got {self.segments}")
         if self.quadrature < 2 or self.checks < 2:
-            raise bad("quadrature and checks need at least 2 points")
+            raise InputError("quadrature and checks need at least 2 points")
 
     @property
     def effective_weights(self) -> np.ndarray:
         """k_wi with the locked knees' torques (lock reactions) removed."""
         w = np.array(self.weights, dtype=float)
-        for _, b in _LOCKED_PAIRS[self.lock_knee]:
-            w[b] = 0.0
+        w[list(locked_joints(self.lock_knee))] = 0.0
         return w
 
 

@@ -15,7 +15,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from .model import N_LINKS, Biped
-from .problem import GaitProblem
+from .problem import GaitProblem, locked_joints
 
 __all__ = ["confirm_plan", "swing_dynamics"]
 
@@ -65,7 +65,7 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
         q, v, a = (problem.joint_trajectory(np.array([t]), x, d)[0] for d in range(3))
         return np.asarray(pin.rnea(model, data, q, v, a))
 
-    rhs = swing_dynamics(biped, torque, _locked_joints(opt.lock_knee))
+    rhs = swing_dynamics(biped, torque, locked_joints(opt.lock_knee))
     y0 = np.concatenate([problem.joint_trajectory(np.array([0.0]), x, d)[0] for d in range(2)])
 
     def toe_height(t: float, y: np.ndarray) -> float:
@@ -95,8 +95,3 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
         "touchdown_time_error": float(landings[0] - period) if len(landings) else None,
         "forward_min_toe_height": float(min(heights)),
     }
-
-
-def _locked_joints(lock_knee: str) -> tuple[int, ...]:
-    """Joint indices (0-based) rigid during the swing: the stance knee, and the swing knee."""
-    return {"none": (), "stance": (1,), "both": (1, 3)}[lock_knee]

@@ -1,0 +1,81 @@
+"""Solver timings on the benchmark cases.
+
+Usage: ``python benchmarks/bench_solve.py [--runs N] [--baseline]``.
+
+Prints, for T in {0.5, 0.6, 0.7, 0.8} s and knees free / stance knee locked,
+the median trust-constr wall time over N runs, iterations, J and constraint
+violation. ``--baseline`` also times trust-constr with scipy's defaults
+('2-point' Jacobians, BFGS Hessians) on the same problem, for the ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+import warnings
+
+import numpy as np
+from scipy.optimize import BFGS, LinearConstraint, NonlinearConstraint, minimize
+
+from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
+
+
+def baseline(problem: GaitProblem, maxiter: int) -> tuple[float, int, float, float]:
+    """trust-constr with finite differences and BFGS: the set-up this package replaces."""
+    a, b = problem.knee_flexion()
+    cons = [
+        NonlinearConstraint(problem.equality, 0, 0, jac="2-point", hess=BFGS()),
+        NonlinearConstraint(problem.clearance, 0, np.inf, jac="2-point", hess=BFGS()),
+        LinearConstraint(a, -np.inf, b),
+    ]
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = minimize(
+            problem.objective,
+            problem.initial_guess(),
+            jac="2-point",
+            hess=BFGS(),
+            method="trust-constr",
+            constraints=cons,
+            options={"maxiter": maxiter},
+        )
+    return time.perf_counter() - start, res.nit, res.fun, res.constr_violation
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--baseline", action="store_true")
+    parser.add_argument("--baseline-maxiter", type=int, default=3000)
+    args = parser.parse_args()
+    biped = Biped.from_urdf(shipped_urdf())
+    print(
+        f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+        f"median of {args.runs} runs"
+    )
+    head = "| T [s] | knees | solver [s] | iterations | J | violation |"
+    if args.baseline:
+        head += " baseline [s] | baseline its | baseline J | ratio |"
+    print(head)
+    print("|" + "---|" * (head.count("|") - 1))
+    for period in (0.5, 0.6, 0.7, 0.8):
+        for lock in ("none", "stance"):
+            problem = GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
+            sols = [solve_problem(problem) for _ in range(args.runs)]
+            secs = statistics.median(s.info.seconds for s in sols)
+            s = sols[0]
+            row = (
+                f"| {period} | {lock} | {secs:.2f} | {s.info.iterations} | {s.J:.8f} | "
+                f"{s.info.constraint_violation:.1e} |"
+            )
+            if args.baseline:
+                bs, bit, bj, _ = baseline(problem, args.baseline_maxiter)
+                row += f" {bs:.1f} | {bit} | {bj:.6f} | {bs / secs:.0f} |"
+            print(row, flush=True)
+
+
+if __name__ == "__main__":
+    main()
