@@ -185,42 +185,79 @@ def rate_map(biped: Biped, theta: np.ndarray, lock_knee: str = "none") -> np.nda
     return np.asarray((biped.S @ v_plus)[::-1])
 
 
-def rate_map_derivatives(
-    biped: Biped, theta: np.ndarray, lock_knee: str = "none", step: float = 1e-6
-) -> tuple[np.ndarray, np.ndarray]:
-    """R(θ) and dR[j] = ∂R/∂θ_j (4 x 4 x 4), by central differences of the KKT solve.
+def _mass_derivatives(biped: Biped, q: np.ndarray) -> np.ndarray:
+    """dM[j] = ∂M/∂q_j (6 x 6 x 6) of the free-base mass matrix, from RNEA derivatives.
 
-    With the default step the truncation and round-off errors are ~1e-10 relative.
+    With zero gravity and velocity, RNEA(q, 0, e_k) = M(q) e_k, so the k-th
+    column of every ∂M/∂q_j is a column of ``computeRNEADerivatives``' dτ/dq.
     """
-    eye = np.eye(N_LINKS)
-    d_r = np.array(
-        [
-            (
-                rate_map(biped, theta + step * e, lock_knee)
-                - rate_map(biped, theta - step * e, lock_knee)
-            )
-            / (2 * step)
-            for e in eye
-        ]
-    )
-    return rate_map(biped, theta, lock_knee), d_r
+    model, data = biped.impact_inertial_model, biped.impact_inertial_data
+    n = model.nv
+    out = np.empty((n, n, n))
+    zero = np.zeros(n)
+    for k, e in enumerate(np.eye(n)):
+        dtau_dq, _, _ = pin.computeRNEADerivatives(model, data, q, zero, e)
+        out[:, :, k] = dtau_dq.T
+    return out
+
+
+def _constraint_derivatives(biped: Biped, q: np.ndarray, n_rows: int) -> np.ndarray:
+    """dA[m] = ∂A/∂q_m (6 x rows x 6); only the toe rows vary.
+
+    Each link vector r_i = p_{i+1} - p_i turns with θ_i alone, so in absolute
+    angles ∂²p_toe/∂θ_i² = -r_i and the mixed derivatives vanish; with
+    θ = S q + θ_off, ∂J[:, j]/∂q_m = -Σ_i r_i S_im S_ij.
+    """
+    model, data = biped.impact_model, biped.impact_data
+    pin.framesForwardKinematics(model, data, q)
+    pts = [data.oMi[j].translation[[0, 2]] for j in range(2, N_LINKS + 2)]  # joint 1: the base
+    pts.append(data.oMf[biped.impact_toe_id].translation[[0, 2]])
+    r = np.diff(np.array(pts), axis=0)  # (4 links, 2)
+    s = biped.S
+    out = np.zeros((model.nv, n_rows, model.nv))
+    out[_BASE:, :2, _BASE:] = -np.einsum("ic,im,ij->mcj", r, s, s)
+    return out
+
+
+def rate_map_derivatives(
+    biped: Biped, theta: np.ndarray, lock_knee: str = "none"
+) -> tuple[np.ndarray, np.ndarray]:
+    """R(θ) and dR[j] = ∂R/∂θ_j (4 x 4 x 4), exact.
+
+    Differentiates the KKT system K X = B of :func:`rate_map`:
+    ∂X = K⁻¹ (∂B - ∂K X), with ∂M from RNEA derivatives and ∂A from the
+    toe's kinematics.
+    """
+    q, _ = _free_base_state(biped, theta, np.zeros(N_LINKS))
+    mass, a = _mass_and_constraints(biped, q, lock_knee)
+    n, k = a.shape[1], a.shape[0]
+    kkt = _kkt_matrix(mass, a)
+    to_v = np.zeros((n, N_LINKS))
+    to_v[_BASE:] = biped.S_inv
+    x = np.linalg.solve(kkt, np.vstack([mass @ to_v, np.zeros((k, N_LINKS))]))
+    d_mass = _mass_derivatives(biped, q)
+    d_a = _constraint_derivatives(biped, q, k)
+    rhs = np.empty((N_LINKS, n + k, N_LINKS))
+    for j in range(N_LINKS):
+        m = _BASE + j
+        d_kkt = _kkt_matrix(d_mass[m], d_a[m])
+        d_kkt[n:, n:] = 0.0
+        rhs[j] = np.vstack([d_mass[m] @ to_v, np.zeros((k, N_LINKS))]) - d_kkt @ x
+    dx = np.linalg.solve(kkt[None], rhs)  # ∂X/∂q_j
+    relabel = np.eye(N_LINKS)[::-1] @ biped.S
+    r = relabel @ x[_BASE:n]
+    d_r_dq = np.einsum("ab,jbc->jac", relabel, dx[:, _BASE:n])
+    return r, np.einsum("jac,ji->iac", d_r_dq, biped.S_inv)
 
 
 def rate_map_second_derivatives(
-    biped: Biped, theta: np.ndarray, lock_knee: str = "none", step: float = 1e-4
+    biped: Biped, theta: np.ndarray, lock_knee: str = "none", step: float = 1e-5
 ) -> np.ndarray:
-    """d2R[j, k] = ∂²R/∂θ_j∂θ_k (4 x 4 x 4 x 4), by central second differences."""
-    eye = np.eye(N_LINKS)
-
-    def r(dth: np.ndarray) -> np.ndarray:
-        return rate_map(biped, theta + step * dth, lock_knee)
-
-    r0 = r(np.zeros(N_LINKS))
-    out = np.empty((N_LINKS, N_LINKS, N_LINKS, N_LINKS))
-    for j in range(N_LINKS):
-        out[j, j] = (r(eye[j]) - 2 * r0 + r(-eye[j])) / step**2
-        for k in range(j):
-            out[j, k] = out[k, j] = (
-                r(eye[j] + eye[k]) - r(eye[j] - eye[k]) - r(eye[k] - eye[j]) + r(-eye[j] - eye[k])
-            ) / (4 * step**2)
-    return out
+    """d2R[j, k] = ∂²R/∂θ_j∂θ_k (4 x 4 x 4 x 4), central differences of the exact dR."""
+    cols = []
+    for e in np.eye(N_LINKS):
+        _, plus = rate_map_derivatives(biped, theta + step * e, lock_knee)
+        _, minus = rate_map_derivatives(biped, theta - step * e, lock_knee)
+        cols.append((plus - minus) / (2 * step))
+    d2 = np.array(cols)  # d2[k, j] = ∂/∂θ_k of dR[j]
+    return 0.5 * (d2 + d2.transpose(1, 0, 2, 3))

@@ -84,6 +84,10 @@ class Biped:
             raise ModelError(f"{source}: not a URDF Pinocchio can read ({exc})") from exc
         self.data = self.model.createData()
         self.impact_data = self.impact_model.createData()
+        # Zero gravity: RNEA(q, 0, a) is then M(q) a (mass-matrix derivatives).
+        self.impact_inertial_model = pin.Model(self.impact_model)
+        self.impact_inertial_model.gravity.linear = np.zeros(3)
+        self.impact_inertial_data = self.impact_inertial_model.createData()
         self._check_chain()
         self.toe_id = self.model.getFrameId(TOE_FRAME)
         self.impact_toe_id = self.impact_model.getFrameId(TOE_FRAME)

@@ -31,6 +31,9 @@ from .simulate import confirm_plan
 __all__ = ["Solution", "main", "solve", "solve_problem"]
 
 CONSTRAINT_TOL = 1e-8  # max constraint violation of a converged solution [m, rad/s]
+OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence (scaled variables)
+BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
+_CONVERGED = 3  # trust-constr's status when the callback ends the run
 
 
 @dataclass(frozen=True)
@@ -51,51 +54,106 @@ class Solution:
         return Gait.from_solution(self.problem, self.x, self.info, urdf)
 
 
+class _Scaled:
+    """The problem in scaled variables y, x = x0 + P y, for trust-constr.
+
+    P whitens the Gauss-Newton Hessian at the start (eigenvalues floored at
+    ``floor`` times the largest): the Hessian is nearly singular along
+    torque-free (passive) motions, and trust-constr's projected CG converges
+    slowly on such a problem unless it is preconditioned this way.
+    """
+
+    def __init__(self, problem: GaitProblem, x0: np.ndarray, floor: float = 1e-8) -> None:
+        self.problem, self.x0 = problem, x0
+        w, v = np.linalg.eigh(problem.gauss_newton_hessian(x0))
+        self.P = v / np.sqrt(np.maximum(w, floor * w.max()))
+
+    def x(self, y: np.ndarray) -> np.ndarray:
+        return np.asarray(self.x0 + self.P @ y)
+
+    def constraints(self) -> list[NonlinearConstraint | LinearConstraint]:
+        pr, P = self.problem, self.P
+        out: list[NonlinearConstraint | LinearConstraint] = [
+            NonlinearConstraint(
+                lambda y: pr.equality(self.x(y)),
+                0.0,
+                0.0,
+                jac=lambda y: pr.equality_jacobian(self.x(y)) @ P,
+                hess=lambda y, v: P.T @ pr.equality_hessian(self.x(y), v) @ P,
+            ),
+            NonlinearConstraint(
+                lambda y: pr.clearance(self.x(y)),
+                0.0,
+                np.inf,
+                jac=lambda y: pr.clearance_jacobian(self.x(y)) @ P,
+                hess=lambda y, v: P.T @ pr.clearance_hessian(self.x(y), v) @ P,
+            ),
+        ]
+        a, b = pr.knee_flexion()
+        if len(a):
+            out.append(LinearConstraint(a @ P, -np.inf, b - a @ self.x0))
+        return out
+
+    def objective(self, y: np.ndarray) -> float:
+        return self.problem.objective(self.x(y))
+
+    def gradient(self, y: np.ndarray) -> np.ndarray:
+        return np.asarray(self.P.T @ self.problem.gradient(self.x(y)))
+
+    def hessian(self, y: np.ndarray) -> np.ndarray:
+        return np.asarray(self.P.T @ self.problem.gauss_newton_hessian(self.x(y)) @ self.P)
+
+
 def solve_problem(
     problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = 3000
 ) -> Solution:
     """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`)."""
     x0 = problem.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
-    constraints: list[NonlinearConstraint | LinearConstraint] = [
-        NonlinearConstraint(
-            problem.equality, 0.0, 0.0, jac=problem.equality_jacobian, hess=problem.equality_hessian
-        ),
-        NonlinearConstraint(
-            problem.clearance,
-            0.0,
-            np.inf,
-            jac=problem.clearance_jacobian,
-            hess=problem.clearance_hessian,
-        ),
-    ]
-    a, b = problem.knee_flexion()
-    if len(a):
-        constraints.append(LinearConstraint(a, -np.inf, b))
+    scaled = _Scaled(problem, x0)
+
+    def converged(intermediate_result: OptimizeResult) -> bool:
+        # trust-constr's own gtol test ignores the barrier parameter, so with
+        # inequalities it can stop on a barrier subproblem, biased by ~μ per
+        # active constraint. Stop only at a KKT point of the problem itself.
+        r = intermediate_result
+        return bool(
+            r.optimality < OPTIMALITY_TOL
+            and r.constr_violation < 1e-2 * CONSTRAINT_TOL
+            and r.barrier_parameter < BARRIER_TOL
+        )
+
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" chatter
         res: OptimizeResult = minimize(
-            problem.objective,
-            x0,
-            jac=problem.gradient,
-            hess=problem.gauss_newton_hessian,
+            scaled.objective,
+            np.zeros(problem.n_x),
+            jac=scaled.gradient,
+            hess=scaled.hessian,
             method="trust-constr",
-            constraints=constraints,
-            options={"gtol": 1e-9, "xtol": 1e-12, "maxiter": maxiter},
+            constraints=scaled.constraints(),
+            callback=converged,
+            options={"gtol": 1e-12, "xtol": 1e-12, "barrier_tol": BARRIER_TOL, "maxiter": maxiter},
         )
     seconds = time.perf_counter() - start
     violation = float(res.constr_violation)
+    message = str(res.message)
+    if res.status == _CONVERGED:
+        message = (
+            f"optimality < {OPTIMALITY_TOL:g}, constraint violation < "
+            f"{1e-2 * CONSTRAINT_TOL:g} and barrier parameter < {BARRIER_TOL:g}"
+        )
     info = SolverInfo(
         method="scipy.optimize.minimize(method='trust-constr')",
-        success=bool(res.status in (1, 2) and violation <= CONSTRAINT_TOL),
+        success=bool(res.status in (1, 2, _CONVERGED) and violation <= CONSTRAINT_TOL),
         status=int(res.status),
-        message=str(res.message),
+        message=message,
         iterations=int(res.nit),
         seconds=seconds,
         constraint_violation=violation,
         optimality=float(res.optimality),
     )
-    return Solution(problem, np.asarray(res.x), info)
+    return Solution(problem, scaled.x(np.asarray(res.x)), info)
 
 
 def solve(
@@ -158,7 +216,7 @@ def _summary(gait: Gait, path: Path) -> str:
         f"slope {np.degrees(p['slope']):g} deg, knee lock {p['lock_knee']}, "
         f"{p['segments']} segment(s)",
         f"J = {gait.J:.10g} N^2 m^2 s",
-        f"{verdict}: {s.message} (status {s.status}); {s.iterations} iterations, "
+        f"{verdict} (trust-constr status {s.status}: {s.message}); {s.iterations} iterations, "
         f"{s.seconds:.2f} s; constraint violation {s.constraint_violation:.1e}, "
         f"optimality {s.optimality:.1e}",
     ]

@@ -250,9 +250,11 @@ class GaitProblem:
         return np.asarray(self.biped.torques_to_paper(tau))
 
     def joint_trajectory(self, t: np.ndarray, x: np.ndarray, deriv: int = 0) -> np.ndarray:
-        """Joint coordinates q^(deriv)(t) (n_t x 4)."""
-        g, o = self._joint_map(np.atleast_1d(t), deriv)
-        return np.asarray(g @ x + o)
+        """Joint coordinates q^(deriv)(t) (n_t x 4) [rad/s^deriv]."""
+        theta = self.basis.evaluate(self.coefficients(x), np.atleast_1d(t), deriv)
+        if deriv == 0:
+            theta = theta - self.biped.theta_offset
+        return np.asarray(theta @ self.biped.S_inv.T)
 
     # -- constraints --------------------------------------------------------------------
 

@@ -123,3 +123,30 @@ def test_exchange_then_impact_labels(biped: Biped) -> None:
     res = impact(biped, theta, dtheta)
     assert res.velocity_after.shape == (4,)
     assert np.allclose(exchange_angles(theta)[0], theta[3] - np.pi)
+
+
+@pytest.mark.parametrize("lock", ["none", "stance", "both"])
+def test_rate_map_derivatives_are_exact(biped: Biped, lock: str) -> None:
+    """∂R/∂θ from the differentiated KKT system against a 5-point difference."""
+    from pinbiped.impact import rate_map_derivatives
+
+    theta, h = np.array([0.25, 0.1, 2.9, 3.05]), 3e-4
+
+    def f(th: np.ndarray) -> np.ndarray:
+        return rate_map(biped, th, lock)
+
+    ref = np.array(
+        [
+            (
+                -f(theta + 2 * h * e)
+                + 8 * f(theta + h * e)
+                - 8 * f(theta - h * e)
+                + f(theta - 2 * h * e)
+            )
+            / (12 * h)
+            for e in np.eye(4)
+        ]
+    )
+    r, d_r = rate_map_derivatives(biped, theta, lock)
+    np.testing.assert_allclose(r, f(theta), atol=1e-14)
+    np.testing.assert_allclose(d_r, ref, atol=3e-11)  # the 5-point rule's own error ~1e-11
