@@ -20,12 +20,13 @@ N_DERIV = 4  # θ, θ', θ'', θ''' at each knot
 _DEGREE = 2 * N_DERIV - 1
 
 
-def _monomial_derivative(s: float, k: int) -> np.ndarray:
-    """Row of d^k/ds^k [1, s, ..., s^7] at s."""
-    row = np.zeros(_DEGREE + 1)
-    for n in range(k, _DEGREE + 1):
-        row[n] = factorial(n) // factorial(n - k) * s ** (n - k)
-    return row
+def _monomial_derivative(s: np.ndarray | float, k: int) -> np.ndarray:
+    """Rows of d^k/ds^k [1, s, ..., s^7] at each s (len(s) x 8, or 8 for a scalar)."""
+    s_arr = np.asarray(s, dtype=float)
+    n = np.arange(_DEGREE + 1)
+    falling = np.array([factorial(i) // factorial(i - k) if i >= k else 0 for i in n])
+    powers = np.maximum(n - k, 0)
+    return falling * s_arr[..., None] ** powers
 
 
 def _basis_coefficients() -> np.ndarray:
@@ -72,8 +73,7 @@ class HermiteBasis:
         seg = np.clip(np.floor(t / h).astype(int), 0, m - 1)
         s = t / h - seg
         # d^d/ds^d of the monomials at s, then the basis: (n_t, 8) @ (8, 8).
-        mono = np.array([_monomial_derivative(si, derivative) for si in s])
-        basis = mono @ _COEF / h**derivative
+        basis = _monomial_derivative(s, derivative) @ _COEF / h**derivative
         out = np.zeros((t.size, (m + 1) * N_DERIV))
         rows = np.arange(t.size)
         for k in range(N_DERIV):

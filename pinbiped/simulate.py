@@ -1,50 +1,45 @@
-"""Forward dynamics of the swing phase: does the planned torque walk the planned step?
+"""Forward simulation of a planned gait: the paper's Fig. 10 check, and walking many steps.
 
-The paper's Fig. 10 check: integrate the swing dynamics (``pin.aba``; with a
-locked knee, the constrained dynamics from CRBA and the nonlinear effects)
-from the planned initial state, with the planned torques as pure
-feed-forward, until the swing toe reaches the ground.
+``confirm_plan`` integrates the planned step with the planned torques fed
+forward (``gait.json`` ``verification``). ``python -m pinbiped.simulate
+GAIT_JSON --steps N --control feedforward|feedback|passive --out DIR`` walks
+N steps with real touchdown events and impacts and writes ``DIR/walk.json``
+(and ``DIR/walk.png``), with the linearised step-to-step return map.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
+from .control import CONTROLS, ComputedTorque, Controller, FeedForward, Passive, Plan
+from .errors import InputError, PinbipedError, SolverError
+from .gait import Gait, write_json
 from .model import N_LINKS, Biped
 from .problem import GaitProblem, locked_joints
+from .walker import Step, Walker, return_map, swing_dynamics
 
-__all__ = ["confirm_plan", "swing_dynamics"]
+__all__ = [
+    "confirm_plan",
+    "controller",
+    "load_plan",
+    "main",
+    "perturbed_start",
+    "section_coordinates",
+    "stability",
+    "walk",
+    "walk_document",
+    "walker_for",
+]
 
 _RTOL, _ATOL = 1e-11, 1e-12
-
-
-def swing_dynamics(
-    biped: Biped, torque: Callable[[float], np.ndarray], locked: tuple[int, ...] = ()
-) -> Callable[[float, np.ndarray], np.ndarray]:
-    """Right-hand side d/dt (q, q') for joint torques ``torque(t)`` [N m] (Pinocchio's sign).
-
-    Joints in ``locked`` are rigid: their rates and accelerations stay zero.
-    """
-    model, data = biped.model, biped.data
-    free = np.array([j for j in range(N_LINKS) if j not in locked])
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        q, v = y[:N_LINKS], y[N_LINKS:]
-        tau = torque(t)
-        if not locked:
-            acc = pin.aba(model, data, q, v, tau)
-        else:
-            mass = pin.crba(model, data, q)
-            bias = pin.nonLinearEffects(model, data, q, v)
-            acc = np.zeros(N_LINKS)
-            acc[free] = np.linalg.solve(mass[np.ix_(free, free)], (tau - bias)[free])
-        return np.concatenate([v, acc])
-
-    return rhs
 
 
 def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]:
@@ -95,3 +90,250 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
         "touchdown_time_error": float(landings[0] - period) if len(landings) else None,
         "forward_min_toe_height": float(min(heights)),
     }
+
+
+# -- walking many steps ------------------------------------------------------------------
+
+
+def load_plan(path: str | Path) -> tuple[Plan, Gait]:
+    """The planned step of a ``gait.json``: its biped, problem and decision vector.
+
+    The URDF is looked up as recorded, then relative to the gait file's folder.
+    """
+    gait = Gait.read(path)
+    urdf = Path(gait.model["urdf"])
+    if not urdf.is_file() and (Path(path).parent / urdf).is_file():
+        urdf = Path(path).parent / urdf
+    problem = GaitProblem(Biped.from_urdf(urdf), gait.options())
+    knots = np.stack([gait.knots[k] for k in ("theta", "dtheta", "ddtheta", "dddtheta")], axis=1)
+    if knots.shape != (gait.options().segments + 1, 4, N_LINKS):
+        raise InputError(f"{path}: knots of shape {knots.shape} do not match its problem")
+    x = problem.x_from_knots(knots)
+    if not np.allclose(problem.knots(x), knots, rtol=0, atol=1e-9):
+        raise InputError(f"{path}: its knots break the problem's linear conditions (edited?)")
+    return Plan(problem, x), gait
+
+
+def controller(plan: Plan, control: str, kp: float = 400.0, kd: float = 40.0) -> Controller:
+    """The torque law named ``control`` (one of CONTROLS) around a plan."""
+    if control == "feedforward":
+        return FeedForward(plan)
+    if control == "feedback":
+        return ComputedTorque(plan, kp=kp, kd=kd)
+    if control == "passive":
+        return Passive()
+    raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
+
+
+def walker_for(plan: Plan, law: Controller) -> Walker:
+    """A walker on the plan's ground and knee locks; a step over 2 T is a fall."""
+    opt = plan.problem.options
+    return Walker(plan.biped, law, opt.lock_knee, opt.slope, max_duration=2.0 * opt.period)
+
+
+def walk(walker: Walker, y0: np.ndarray, steps: int, samples: int = 0) -> list[Step]:
+    """Up to ``steps`` steps from joint state y0, stopping at a fall."""
+    out: list[Step] = []
+    y = y0
+    for _ in range(steps):
+        step = walker.step(y, samples)
+        out.append(step)
+        if step.fell is not None or step.after is None:
+            break
+        y = walker.joint_state(step.after)
+    return out
+
+
+def perturbed_start(plan: Plan, perturb: np.ndarray) -> np.ndarray:
+    """The plan's initial joint state with link-rate offsets Δθ' [rad/s] added."""
+    y = plan.initial_state()
+    rates = plan.biped.rates_to_absolute(y[N_LINKS:]) + perturb
+    rates[list(locked_joints(plan.problem.options.lock_knee))] = rates[0]  # keep locks rigid
+    return np.concatenate([y[:N_LINKS], plan.biped.rates_to_joint(rates)])
+
+
+def section_coordinates(lock_knee: str) -> np.ndarray:
+    """Coordinates of the joint state (q, q') on the Poincaré section just after impact.
+
+    Rigid knees' rates are always zero; with both knees locked their angles
+    only swap between steps, so they are left out too.
+    """
+    rigid = locked_joints(lock_knee)
+    angles = [j for j in range(N_LINKS) if lock_knee != "both" or j not in rigid]
+    rates = [N_LINKS + j for j in range(N_LINKS) if j not in rigid]
+    return np.array(angles + rates)
+
+
+def walk_document(
+    plan: Plan,
+    law: Controller,
+    steps: list[Step],
+    requested: int,
+    perturb: np.ndarray,
+    gait_path: str,
+    stability: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """The contents of ``walk.json``."""
+    y_star = plan.initial_state()
+    cycle = np.concatenate(
+        [plan.biped.to_absolute(y_star[:N_LINKS]), plan.biped.rates_to_absolute(y_star[N_LINKS:])]
+    )
+    foot = np.zeros(2)
+    records = []
+    for step in steps:
+        rec: dict[str, Any] = {
+            "touchdown_time": step.duration,
+            "stance_foot": foot.tolist(),
+            "theta_before": step.before[:N_LINKS].tolist(),
+            "dtheta_before": step.before[N_LINKS:].tolist(),
+        }
+        if step.after is not None:
+            rec |= {
+                "theta_after": step.after[:N_LINKS].tolist(),
+                "dtheta_after": step.after[N_LINKS:].tolist(),
+                "impulse": None if step.impulse is None else step.impulse.tolist(),
+                "distance_to_cycle": float(np.abs(step.after - cycle).max()),
+            }
+        records.append(rec)
+        if step.fell is None:
+            foot = foot + step.landing
+    last = steps[-1] if steps else None
+    fell = None
+    if last is not None and last.fell is not None:
+        fell = {"step": len(steps), "time": last.duration, "why": last.fell}
+    completed = sum(s.fell is None for s in steps)
+    return {
+        "format": "pinbiped.walk/1",
+        "gait": gait_path,
+        **law.describe(),
+        "perturb": perturb.tolist(),
+        "steps_requested": requested,
+        "steps_completed": completed,
+        "fell": fell,
+        "distance_walked": float(np.linalg.norm(foot)),
+        "steps": records,
+        "return_map": stability,
+    }
+
+
+def stability(plan: Plan, walker: Walker, eps: float = 1e-6) -> dict[str, Any]:
+    """Linearised return map at the planned cycle's post-impact state."""
+    y_star = plan.initial_state()
+    coords = section_coordinates(plan.problem.options.lock_knee)
+    residual = float(np.abs(walker.step_map(y_star)[coords] - y_star[coords]).max())
+    jac, eig = return_map(walker.step_map, y_star, coords, eps)
+    return {
+        "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+        "spectral_radius": float(np.abs(eig).max()),
+        "fixed_point_residual": residual,
+        "section": "joint state (q, q') just after impact; coordinates "
+        + ", ".join(("q" if c < N_LINKS else "dq") + str(c % N_LINKS + 1) for c in coords),
+        "method": f"central differences of the full hybrid step map, step {eps:g}",
+        "jacobian": jac.tolist(),
+    }
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m pinbiped.simulate", description=__doc__.splitlines()[0])
+    p.add_argument("gait", help="a gait.json written by python -m pinbiped.optimize")
+    p.add_argument("--steps", type=int, default=10, help="steps to walk (10)")
+    p.add_argument(
+        "--control",
+        choices=CONTROLS,
+        default="feedforward",
+        help="feedforward: the plan's torques; feedback: computed torque "
+        "tracking the plan; passive: zero torque",
+    )
+    p.add_argument("--kp", type=float, default=400.0, help="feedback gain K_p [1/s^2] (400)")
+    p.add_argument("--kd", type=float, default=40.0, help="feedback gain K_d [1/s] (40)")
+    p.add_argument(
+        "--perturb",
+        default="0,0,0,0",
+        help="offsets of the initial link rates θ1'..θ4' [rad/s], comma-separated",
+    )
+    p.add_argument("--no-return-map", action="store_true", help="skip the stability analysis")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results/)")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    return p
+
+
+def _perturbation(text: str) -> np.ndarray:
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise InputError(
+            f"--perturb {text!r}: expected 4 comma-separated numbers [rad/s]"
+        ) from None
+    if values.shape != (N_LINKS,) or not np.all(np.isfinite(values)):
+        raise InputError(f"--perturb {text!r}: expected 4 finite numbers [rad/s]")
+    return values
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: 0 walked every step, 1 fell, 2 bad input."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.steps < 1:
+            raise InputError(f"--steps must be a positive integer, got {args.steps}")
+        if args.control == "feedback" and not (args.kp > 0 and args.kd > 0):
+            raise InputError(f"--kp and --kd must be positive, got {args.kp}, {args.kd}")
+        perturb = _perturbation(args.perturb)
+        if args.out.exists() and not args.out.is_dir():
+            raise InputError(f"--out {args.out}: exists and is not a folder")
+        plan, _ = load_plan(args.gait)
+        law = controller(plan, args.control, args.kp, args.kd)
+    except PinbipedError as exc:
+        print(f"pinbiped.simulate: error: {exc}", file=sys.stderr)
+        return 2
+    walker = walker_for(plan, law)
+    steps = walk(walker, perturbed_start(plan, perturb), args.steps, samples=61)
+    stab = None
+    if not args.no_return_map:
+        try:
+            stab = stability(plan, walker)
+        except SolverError as exc:
+            stab = {"error": str(exc)}
+    doc = walk_document(plan, law, steps, args.steps, perturb, args.gait, stab)
+    path = write_json(args.out / "walk.json", doc)
+    from .plots import walk_figure
+
+    figure = walk_figure(plan.biped, steps, args.out / "walk.png")
+    if not args.quiet:
+        print(_summary(doc, path, figure))
+    return 0 if doc["fell"] is None else 1
+
+
+def _summary(doc: dict[str, Any], path: Path, figure: Path) -> str:
+    lines = [
+        f"{doc['control']}: {doc['steps_completed']} of {doc['steps_requested']} steps, "
+        f"{doc['distance_walked']:.3f} m"
+    ]
+    if doc["fell"]:
+        f = doc["fell"]
+        lines.append(f"fell in step {f['step']} at t = {f['time']:.3f} s: {f['why']}")
+    last = [s for s in doc["steps"] if "distance_to_cycle" in s]
+    if last:
+        lines.append(
+            f"distance to the planned cycle after the last impact: "
+            f"{last[-1]['distance_to_cycle']:.2e}"
+        )
+    rm = doc["return_map"]
+    if rm and "spectral_radius" in rm:
+        lines.append(
+            f"return map: spectral radius {rm['spectral_radius']:.4g} "
+            f"({'stable' if rm['spectral_radius'] < 1 else 'unstable'}), "
+            f"fixed-point residual {rm['fixed_point_residual']:.1e}"
+        )
+    elif rm:
+        lines.append(f"return map: not computed ({rm['error']})")
+    lines.append(f"wrote {path} and {figure}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
