@@ -11,6 +11,7 @@ the foot exchange of the angles and knee locks are eliminated from x.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import warnings
@@ -25,8 +26,9 @@ from .errors import InputError, PinbipedError
 from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
-from .problem import LOCK_MODES, GaitOptions, GaitProblem
+from .problem import GaitOptions, GaitProblem
 from .simulate import confirm_plan
+from .sweep import parse_locks, parse_periods, run_sweep, write_sweep
 
 __all__ = ["Solution", "main", "solve", "solve_problem"]
 
@@ -193,16 +195,33 @@ def _positive(text: str) -> float:
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m pinbiped.optimize", description=__doc__.splitlines()[0])
     p.add_argument("--urdf", help="biped URDF (default: the shipped Table 1 model)")
-    p.add_argument("--period", type=_positive, default=0.6, help="step period T [s] (0.6)")
+    p.add_argument(
+        "--period",
+        default="0.6",
+        help="step period T [s] (0.6); several (a sweep): S1,S2,... or START:STOP:STEP",
+    )
     p.add_argument("--step-length", type=_positive, default=0.35, help="step length [m] (0.35)")
     p.add_argument("--slope", type=float, default=0.0, help="ground slope, + downhill [deg] (0)")
     p.add_argument(
         "--lock-knee",
-        choices=LOCK_MODES,
         default="none",
-        help="none: knees free; stance: θ2 ≡ θ1 (paper Fig. 8); both: compass gait",
+        help="none: knees free; stance: θ2 ≡ θ1 (paper Fig. 8); both: compass gait; "
+        "several (a sweep): comma-separated",
     )
     p.add_argument("--segments", type=int, default=1, help="Hermite subsections m (1)")
+    p.add_argument(
+        "--restarts",
+        type=int,
+        default=2,
+        help="sweeps: random restarts per point besides the default start (2)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="sweeps: local worker processes (all cores)",
+    )
+    p.add_argument("--dask", metavar="ADDRESS", help="sweeps: a Dask scheduler to solve on")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results/)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     return p
@@ -237,19 +256,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 converged, 1 not converged, 2 bad input."""
     args = _parser().parse_args(argv)
     try:
+        periods, locks = parse_periods(args.period), parse_locks(args.lock_knee)
         urdf = args.urdf if args.urdf is not None else str(shipped_urdf())
         biped = Biped.from_urdf(urdf)
         options = GaitOptions(
-            period=args.period,
+            period=periods[0],
             step_length=args.step_length,
             slope=float(np.radians(args.slope)),
-            lock_knee=args.lock_knee,
+            lock_knee=locks[0],
             segments=args.segments,
         )
         if args.out.exists() and not args.out.is_dir():
             raise InputError(f"--out {args.out}: exists and is not a folder")
+        if args.restarts < 0 or args.workers < 1:
+            raise InputError("--restarts must be >= 0 and --workers >= 1")
         problem = GaitProblem(biped, options)
         problem.initial_guess()  # reachability of the step, before any work
+        if len(periods) > 1 or len(locks) > 1:
+            return _sweep(args, urdf, options, periods, locks)
     except PinbipedError as exc:
         print(f"pinbiped.optimize: error: {exc}", file=sys.stderr)
         return 2
@@ -260,6 +284,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.quiet:
         print(_summary(gait, path))
     return 0 if gait.solver.success else 1
+
+
+def _sweep(
+    args: argparse.Namespace,
+    urdf: str,
+    base: GaitOptions,
+    periods: list[float],
+    locks: list[str],
+) -> int:
+    points = run_sweep(
+        urdf,
+        base,
+        periods,
+        locks,
+        restarts=args.restarts,
+        workers=args.workers,
+        dask_address=args.dask,
+        quiet=args.quiet,
+    )
+    path = write_sweep(urdf, points, args.out)
+    if not args.quiet:
+        for pt in points:
+            flag = "" if pt.success else "  NOT converged"
+            print(
+                f"T = {pt.options.period:.3f} s  {pt.options.lock_knee:<6}  J = {pt.J:.8f}  "
+                f"({pt.start}){flag}"
+            )
+        print(f"wrote {path}, {args.out / 'J_vs_T.png'} and {len(points)} gait files")
+    return 0 if all(pt.success for pt in points) else 1
 
 
 if __name__ == "__main__":

@@ -8,10 +8,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from .gait import Gait
     from .model import Biped
     from .walker import Step
 
-__all__ = ["walk_figure"]
+__all__ = [
+    "forward_figure",
+    "gait_overview",
+    "j_vs_t_figure",
+    "series_panels",
+    "stick_panels",
+    "walk_figure",
+]
 
 _LINK_LABELS = ("θ1 stance shank", "θ2 stance thigh", "θ3 swing thigh", "θ4 swing shank")
 
@@ -36,7 +44,9 @@ def _stick(ax, biped: Biped, theta: np.ndarray, foot: np.ndarray, colors: tuple[
 def walk_figure(biped: Biped, steps: list[Step], path: Path) -> Path:
     """Link angles over the simulated steps, and stick figures of the first and last steps."""
     plt = _pyplot()
-    fig, (ax_a, ax_s) = plt.subplots(2, 1, figsize=(8.0, 7.0), constrained_layout=True)
+    fig = plt.figure(figsize=(9.0, 7.0), constrained_layout=True)
+    grid = fig.add_gridspec(2, 2, height_ratios=[1.0, 1.1])
+    ax_a = fig.add_subplot(grid[0, :])
     t0, foot = 0.0, np.zeros(2)
     feet = []
     for k, step in enumerate(steps):
@@ -54,27 +64,188 @@ def walk_figure(biped: Biped, steps: list[Step], path: Path) -> Path:
     ax_a.set_xlabel("time [s]")
     ax_a.set_ylabel("absolute link angle [rad]")
     ax_a.set_title(f"{len(steps)} simulated step(s); grey lines: impacts")
-    ax_a.legend(loc="upper right", fontsize=8, ncol=2)
+    ax_a.legend(loc="center right", fontsize=8, ncol=2)
     shown = [0] if len(steps) == 1 else [0, len(steps) - 1]
-    palette = {0: ("tab:blue", "tab:orange"), 1: ("tab:green", "tab:red")}
     for n, k in enumerate(shown):
+        ax = fig.add_subplot(grid[1, n])
         step = steps[k]
         for j in range(0, len(step.t), 6):
-            _stick(ax_s, biped, step.theta[j], feet[k], palette[n])
-        ax_s.plot([], [], color=palette[n][0], label=f"step {k + 1}: stance leg")
-        ax_s.plot([], [], color=palette[n][1], label=f"step {k + 1}: swing leg")
-    x_max = max(f[0] for f in feet) + 0.6
-    ax_s.axhline(0.0, color="k", lw=0.8)
-    ax_s.set_xlim(-0.5, x_max)
-    ax_s.set_aspect("equal")
-    ax_s.set_xlabel("x [m]")
-    ax_s.set_ylabel("z [m]")
-    ax_s.set_title("stick figures of the first and last steps (every 0.1 of a step)")
-    ax_s.legend(loc="upper left", fontsize=8, ncol=2)
+            _stick(ax, biped, step.theta[j], np.zeros(2), ("tab:blue", "tab:orange"))
+        toe = np.array([biped.toe(th) for th in step.theta])
+        ax.plot(toe[:, 0], toe[:, 1], ":", color="tab:orange", lw=1.0, label="swing toe path")
+        ax.plot([], [], color="tab:blue", label="stance leg")
+        ax.plot([], [], color="tab:orange", label="swing leg")
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlim(-0.55, 0.65)
+        ax.set_ylim(-0.05, 1.0)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x from the stance foot [m]")
+        ax.set_ylabel("z [m]")
+        end = f"\nfell: {step.fell}" if step.fell else ""
+        ax.set_title(f"step {k + 1} (stance foot at x = {feet[k][0]:.2f} m){end}", fontsize=9)
+        ax.legend(loc="upper left", fontsize=7)
+    return _save(fig, plt, path)
+
+
+_LOCK_LABELS = {
+    "none": "knees free (with flexion)",
+    "stance": "stance knee locked",
+    "both": "both knees locked",
+}
+
+
+def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:
+    """J against the period T for each knee mode (the paper's Fig. 9); open marks: not converged."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 4.2), constrained_layout=True)
+    for n, lock in enumerate(dict.fromkeys(r["lock_knee"] for r in runs)):
+        sel = sorted((r for r in runs if r["lock_knee"] == lock), key=lambda r: r["period"])
+        t = np.array([r["period"] for r in sel])
+        j = np.array([r["J"] for r in sel])
+        ok = np.array([r["success"] for r in sel], dtype=bool)
+        ax.plot(t, j, "-", color=f"C{n}", label=_LOCK_LABELS.get(lock, lock))
+        ax.plot(t[ok], j[ok], "o", color=f"C{n}", ms=4)
+        if (~ok).any():
+            ax.plot(t[~ok], j[~ok], "o", mfc="none", color=f"C{n}", ms=6)
+        best = np.argmin(np.where(ok, j, np.inf))
+        ax.annotate(
+            f"min at T = {t[best]:.2f} s",
+            (t[best], j[best]),
+            textcoords="offset points",
+            xytext=(0, 8),
+            ha="center",
+            fontsize=8,
+            color=f"C{n}",
+        )
+    ax.set_xlabel("step period T [s]")
+    ax.set_ylabel(r"J = $\sum_i \int u_i^2\,dt$ [N$^2$ m$^2$ s]")
+    ax.set_title(title or "Objective against step period")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _save(fig, plt, path)
+
+
+def _save(fig, plt, path: Path) -> Path:  # type: ignore[no-untyped-def]
+    """Save atomically (a temporary file, then renamed) and close."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=120)
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+_U_LABELS = ("u1 stance ankle", "u2 stance knee", "u3 hip", "u4 swing knee")
+_W_LABELS = ("θ1' stance shank", "θ2' stance thigh", "θ3' swing thigh", "θ4' swing shank")
+
+
+def _stick_panel(ax, biped: Biped, gait: Gait, every: int = 10) -> None:  # type: ignore[no-untyped-def]
+    theta = gait.samples["theta"]
+    for j in range(0, len(theta), every):
+        _stick(ax, biped, theta[j], np.zeros(2), ("tab:blue", "tab:orange"))
+    toe = gait.samples["toe"]
+    ax.plot(toe[:, 0], toe[:, 1], "--", color="tab:red", lw=1.0, label="swing toe path")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlim(-0.5, 0.5)
+    ax.set_ylim(-0.05, 0.95)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+
+
+def _title(gait: Gait) -> str:
+    return f"T = {gait.problem['period']:.2f} s, J = {gait.J:.3f} N² m² s"
+
+
+def stick_panels(biped: Biped, gaits: list[Gait], path: Path, title: str) -> Path:
+    """Stick figures of one step per gait, every 1/12 of the step, with the toe path (Fig. 5)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        1, len(gaits), figsize=(3.2 * len(gaits), 3.6), squeeze=False, constrained_layout=True
+    )
+    for ax, gait in zip(axes[0], gaits, strict=True):
+        _stick_panel(ax, biped, gait)
+        ax.set_title(_title(gait), fontsize=9)
+    axes[0, 0].set_ylabel("z [m]")
+    axes[0, 0].legend(loc="upper left", fontsize=7)
+    fig.suptitle(title)
+    return _save(fig, plt, path)
+
+
+def series_panels(gaits: list[Gait], key: str, path: Path, title: str) -> Path:
+    """Joint torques (``key="torque"``) or link rates (``"dtheta"``) over the step, per gait."""
+    plt = _pyplot()
+    labels, unit = (
+        (_U_LABELS, "joint torque [N m]")
+        if key == "torque"
+        else (_W_LABELS, "link angular velocity [rad/s]")
+    )
+    fig, axes = plt.subplots(
+        1,
+        len(gaits),
+        figsize=(3.4 * len(gaits), 3.4),
+        squeeze=False,
+        sharey=True,
+        constrained_layout=True,
+    )
+    for ax, gait in zip(axes[0], gaits, strict=True):
+        t, y = gait.samples["t"], gait.samples[key]
+        for i in range(4):
+            ax.plot(t, y[:, i], color=f"C{i}", label=labels[i])
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_title(_title(gait), fontsize=9)
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel(unit)
+    axes[0, -1].legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    return _save(fig, plt, path)
+
+
+def gait_overview(biped: Biped, gait: Gait, path: Path, title: str) -> Path:
+    """Stick figure, joint torques and link rates of one gait (the paper's Fig. 8)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.8), constrained_layout=True)
+    _stick_panel(axes[0], biped, gait)
+    axes[0].set_ylabel("z [m]")
+    axes[0].set_title("(a) stick figure", fontsize=9)
+    axes[0].legend(loc="upper left", fontsize=7)
+    for ax, key, labels, unit, tag in (
+        (axes[1], "torque", _U_LABELS, "joint torque [N m]", "(b) joint torques"),
+        (axes[2], "dtheta", _W_LABELS, "link angular velocity [rad/s]", "(c) angular velocities"),
+    ):
+        for i in range(4):
+            ax.plot(gait.samples["t"], gait.samples[key][:, i], color=f"C{i}", label=labels[i])
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(unit)
+        ax.set_title(tag, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{title} ({_title(gait)})")
+    return _save(fig, plt, path)
+
+
+def forward_figure(gait: Gait, simulated: np.ndarray, path: Path, title: str) -> Path:
+    """Planned (lines) against forward-simulated (dots) angles and rates (the paper's Fig. 10)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 3.8), constrained_layout=True)
+    t = gait.samples["t"]
+    for ax, key, off, unit in (
+        (axes[0], "theta", 0, "absolute link angle [rad]"),
+        (axes[1], "dtheta", 4, "link angular velocity [rad/s]"),
+    ):
+        for i in range(4):
+            ax.plot(t, gait.samples[key][:, i], color=f"C{i}", label=f"θ{i + 1} planned")
+            ax.plot(t[::4], simulated[::4, off + i], "o", ms=3, mfc="none", color=f"C{i}")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(unit)
+        ax.grid(alpha=0.3)
+    axes[0].plot([], [], "o", mfc="none", color="0.3", label="forward simulation")
+    axes[0].legend(fontsize=7, ncol=2)
+    v = gait.verification
+    fig.suptitle(
+        f"{title}\nlargest difference: {v['forward_max_angle_error']:.1e} rad in angle, "
+        f"{v['forward_max_velocity_error']:.1e} rad/s in rate"
+    )
+    return _save(fig, plt, path)

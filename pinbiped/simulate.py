@@ -29,6 +29,7 @@ from .walker import Step, Walker, return_map, swing_dynamics
 __all__ = [
     "confirm_plan",
     "controller",
+    "forward_angles",
     "load_plan",
     "main",
     "perturbed_start",
@@ -42,18 +43,13 @@ __all__ = [
 _RTOL, _ATOL = 1e-11, 1e-12
 
 
-def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]:
-    """Integrate the planned step forward and compare with the plan.
+def _replay(problem: GaitProblem, x: np.ndarray) -> tuple[Any, np.ndarray]:
+    """The planned step integrated with its torques fed forward, over [0, 1.5 T].
 
-    Returns the ``verification`` block of ``gait.json``: the largest angle
-    [rad] and rate [rad/s] differences over [0, T]; the first time the swing
-    toe comes down to the ground, found by an event, minus T [s] (None if it
-    does not by 1.5 T; early if the toe grazes the ground between the check
-    times); the lowest toe height above the ground inside the step [m].
-    Integrated with DOP853, rtol 1e-11, atol 1e-12.
+    Returns the dense solution (joint state) and the times at which the swing
+    toe comes down to the ground.
     """
     biped, opt = problem.biped, problem.options
-    period = opt.period
     model, data = biped.model, biped.data
 
     def torque(t: float) -> np.ndarray:
@@ -64,13 +60,12 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
     y0 = np.concatenate([problem.joint_trajectory(np.array([0.0]), x, d)[0] for d in range(2)])
 
     def toe_height(t: float, y: np.ndarray) -> float:
-        pin.framesForwardKinematics(model, data, y[:N_LINKS])
-        return float(problem.normal @ data.oMf[biped.toe_id].translation[[0, 2]])
+        return _toe_height(problem, y)
 
     toe_height.direction = -1.0  # type: ignore[attr-defined]
     sim = solve_ivp(
         rhs,
-        (0.0, 1.5 * period),
+        (0.0, 1.5 * opt.period),
         y0,
         method="DOP853",
         rtol=_RTOL,
@@ -78,12 +73,40 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
         dense_output=True,
         events=toe_height,
     )
-    landings = sim.t_events[0][sim.t_events[0] > 1e-9]
+    return sim.sol, sim.t_events[0][sim.t_events[0] > 1e-9]
+
+
+def _toe_height(problem: GaitProblem, y: np.ndarray) -> float:
+    biped = problem.biped
+    pin.framesForwardKinematics(biped.model, biped.data, y[:N_LINKS])
+    return float(problem.normal @ biped.data.oMf[biped.toe_id].translation[[0, 2]])
+
+
+def forward_angles(problem: GaitProblem, x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Absolute angles and rates (n_t x 8) of the feed-forward replay at times t [rad, rad/s]."""
+    sol, _ = _replay(problem, x)
+    y = sol(np.asarray(t)).T
+    s = problem.biped.S
+    return np.hstack([y[:, :N_LINKS] @ s.T + problem.biped.theta_offset, y[:, N_LINKS:] @ s.T])
+
+
+def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]:
+    """Integrate the planned step forward and compare with the plan (the paper's Fig. 10).
+
+    Returns the ``verification`` block of ``gait.json``: the largest angle
+    [rad] and rate [rad/s] differences over [0, T]; the first time the swing
+    toe comes down to the ground, found by an event, minus T [s] (None if it
+    does not by 1.5 T; early if the toe grazes the ground between the check
+    times); the lowest toe height above the ground inside the step [m].
+    Integrated with DOP853, rtol 1e-11, atol 1e-12.
+    """
+    period, s = problem.options.period, problem.biped.S
+    sol, landings = _replay(problem, x)
     t = np.linspace(0.0, period, 241)
-    y = sim.sol(t).T
-    theta_err = (y[:, :N_LINKS] - problem.joint_trajectory(t, x, 0)) @ biped.S.T
-    rate_err = (y[:, N_LINKS:] - problem.joint_trajectory(t, x, 1)) @ biped.S.T
-    heights = [toe_height(ti, yi) for ti, yi in zip(t[1:-1], y[1:-1], strict=True)]
+    y = sol(t).T
+    theta_err = (y[:, :N_LINKS] - problem.joint_trajectory(t, x, 0)) @ s.T
+    rate_err = (y[:, N_LINKS:] - problem.joint_trajectory(t, x, 1)) @ s.T
+    heights = [_toe_height(problem, yi) for yi in y[1:-1]]
     return {
         "forward_max_angle_error": float(np.abs(theta_err).max()),
         "forward_max_velocity_error": float(np.abs(rate_err).max()),

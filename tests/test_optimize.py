@@ -83,7 +83,7 @@ def test_cli_benchmark(tmp_path: Path) -> None:
     ("args", "words"),
     [
         (["--period", "-1"], "positive"),
-        (["--lock-knee", "bent"], "invalid choice"),
+        (["--lock-knee", "bent"], "choose from"),
         (["--urdf", "nowhere.urdf"], "cannot read"),
         (["--step-length", "3"], "out of reach"),
         (["--slope", "60"], "slope"),

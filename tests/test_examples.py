@@ -1,0 +1,41 @@
+"""The examples run (in a reduced form) so that they cannot rot."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_reproduce_paper_quick(tmp_path: Path) -> None:
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "reproduce_paper.py"),
+            "--out",
+            str(tmp_path),
+            "--quick",
+            "--restarts",
+            "0",
+            "--workers",
+            "1",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    report = (tmp_path / "REPRODUCTION.md").read_text()
+    assert "| the paper says | found here | holds? |" in report
+    for fig in (
+        "fig5_stick",
+        "fig6_torque",
+        "fig7_velocity",
+        "fig8_no_flexion",
+        "fig9_J_vs_T",
+        "fig10_forward",
+    ):
+        assert (tmp_path / f"table1_{fig}.png").stat().st_size > 10_000, fig
