@@ -210,6 +210,9 @@ def write_json(path: str | Path, doc: dict[str, Any]) -> Path:
         with os.fdopen(fd, "w") as fh:
             json.dump(doc, fh, indent=1, allow_nan=False)
             fh.write("\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

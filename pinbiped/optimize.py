@@ -224,6 +224,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--dask", metavar="ADDRESS", help="sweeps: a Dask scheduler to solve on")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results/)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.add_argument(
+        "--html", action="store_true", help="also write DIR/gait.html, a meshcat animation"
+    )
     return p
 
 
@@ -273,6 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         problem = GaitProblem(biped, options)
         problem.initial_guess()  # reachability of the step, before any work
         if len(periods) > 1 or len(locks) > 1:
+            if args.html:
+                raise InputError("--html is for one gait; view a sweep's runs with pinbiped.view")
             return _sweep(args, urdf, options, periods, locks)
     except PinbipedError as exc:
         print(f"pinbiped.optimize: error: {exc}", file=sys.stderr)
@@ -283,6 +288,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     path = gait.write(args.out / "gait.json")
     if not args.quiet:
         print(_summary(gait, path))
+    if args.html:
+        from .viewer import GaitScene
+
+        html = GaitScene(gait, urdf=urdf).write_html(args.out / "gait.html")
+        if not args.quiet:
+            print(f"wrote {html}")
     return 0 if gait.solver.success else 1
 
 

@@ -1,0 +1,181 @@
+"""Watch a gait walk in meshcat; ``python -m pinbiped.view GAIT_JSON``.
+
+Live: starts a meshcat server, prints its URL as the first line of stdout and serves
+the biped walking in a loop until Ctrl-C or SIGTERM (both end the server and exit 0).
+With ``--html FILE``: writes a self-contained HTML animation instead and exits.
+Exit status 2 on bad input, with a one-line message on stderr and nothing written
+(1 if meshcat is not installed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import threading
+import time
+import webbrowser
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, NoReturn
+
+import numpy as np
+
+from .errors import InputError, PinbipedError
+from .viewer import DEFAULT_STEPS, GaitScene, meshcat_server
+
+if TYPE_CHECKING:
+    import meshcat
+
+__all__ = ["main"]
+
+PROG = "python -m pinbiped.view"
+_STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog=PROG,
+        description="Watch a gait walk in meshcat: live in the browser, or as a standalone "
+        "HTML file. Live, the URL is the first line printed; Ctrl-C or SIGTERM ends it.",
+    )
+    p.add_argument("gait", metavar="GAIT_JSON", help="a gait.json written by pinbiped.optimize")
+    p.add_argument(
+        "--steps",
+        metavar="N",
+        default=str(DEFAULT_STEPS),
+        help=f"steps walked before the loop restarts ({DEFAULT_STEPS})",
+    )
+    p.add_argument("--speed", metavar="X", default="1", help="playback rate, 1 = real time (1)")
+    p.add_argument("--html", type=Path, metavar="FILE", help="write a standalone HTML file")
+    p.add_argument(
+        "--open", action="store_true", help="open the system browser on the view (or FILE)"
+    )
+    p.add_argument(
+        "--urdf", metavar="PATH", help="the biped's URDF (default: the gait's model.urdf)"
+    )
+    return p
+
+
+def _positive_int(name: str, text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise InputError(f"{name} must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise InputError(f"{name} must be a positive integer, got {value}")
+    return value
+
+
+def _positive_float(name: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{name} must be a positive number, got {text!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise InputError(f"{name} must be a positive number, got {text}")
+    return value
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[_Stop]:
+    """SIGINT, SIGTERM (and SIGHUP) become KeyboardInterrupt once armed (recorded before).
+
+    Handlers can only be set in the main thread; elsewhere the signals are left alone.
+    """
+    stop = _Stop()
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        previous = {sig: signal.signal(sig, stop) for sig in _STOP_SIGNALS}
+    try:
+        yield stop
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+class _Stop:
+    """Signal handler: defers a stop request until :meth:`arm` (no orphaned server)."""
+
+    def __init__(self) -> None:
+        self.armed = False
+        self.pending = False
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        if self.armed:
+            self.armed = False
+            raise KeyboardInterrupt
+        self.pending = True
+
+    def arm(self) -> None:
+        self.armed = True
+        if self.pending:
+            raise KeyboardInterrupt
+
+
+def _serve(scene: GaitScene, vis: meshcat.Visualizer, speed: float, open_browser: bool) -> NoReturn:
+    """Show the scene on the server of ``vis`` and wait (until KeyboardInterrupt)."""
+    scene.show(vis, speed)
+    url = vis.url()
+    print(url, flush=True)
+    period = scene.walk.duration / scene.steps
+    print(
+        f"{scene.biped.name}: {scene.steps} steps of {period:g} s at speed {speed:g},"
+        " in a loop; Ctrl-C to stop",
+        flush=True,
+    )
+    if open_browser:
+        webbrowser.open(url, new=2)
+    while True:
+        time.sleep(3600)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: 0 done (or stopped by Ctrl-C / SIGTERM), 1 meshcat missing or an
+    interrupted export, 2 bad input."""
+    args = _parser().parse_args(argv)
+    try:
+        steps = _positive_int("--steps", args.steps)
+        speed = _positive_float("--speed", args.speed)
+        if args.html is not None and args.html.is_dir():
+            raise InputError(f"--html {args.html}: is a folder, expected a file name")
+        scene = GaitScene.from_file(args.gait, steps=steps, urdf=args.urdf)
+    except PinbipedError as exc:
+        print(f"pinbiped.view: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        # Signals are deferred until the server is held, then end it through the finally
+        # clauses: the server runs in its own session and would be orphaned otherwise.
+        with _stop_on_signals() as stop, meshcat_server() as vis:
+            try:
+                stop.arm()
+                if args.html is None:
+                    _serve(scene, vis, speed, args.open)
+                path = scene.write_html(args.html, speed, vis=vis)
+            except KeyboardInterrupt:
+                if args.html is None:
+                    return 0
+                print("pinbiped.view: interrupted; nothing written", file=sys.stderr)
+                return 1
+            finally:
+                stop.armed = False  # a second signal must not cut the cleanup short
+    except ImportError as exc:
+        print(f"pinbiped.view: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {path}")
+    if args.open:
+        webbrowser.open(path.resolve().as_uri(), new=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,476 @@
+"""Meshcat views of a gait: the biped walking several steps, in a live viewer or a static HTML file.
+
+The swing-phase chain is rooted at the stance foot, so one Pinocchio model draws every
+step: for step s its root is placed at the current stance foot (s times the step, the
+point where the swing toe lands) and the joints follow θ of that step. After each foot
+exchange the old swing leg is the new stance leg, so the figure walks rather than rocks.
+The links keep their URDF colours (stance and swing roles, not physical legs).
+
+Every pose is Pinocchio's forward kinematics of the URDF's visual geometry
+(``pin.updateGeometryPlacements``); the objects are loaded by Pinocchio's
+``MeshcatVisualizer`` and played by a ``meshcat.animation.Animation`` in the browser.
+
+Example::
+
+    import meshcat
+    from pinbiped import Gait
+    from pinbiped.viewer import show_gait, write_html
+
+    gait = Gait.read("results/gait.json")
+    vis = meshcat.Visualizer()  # or any Visualizer you already have
+    show_gait(vis, gait, steps=4)
+    write_html(gait, "results/gait.html")
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import tempfile
+import threading
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError
+from .gait import Gait
+from .model import N_LINKS, Biped
+
+if TYPE_CHECKING:
+    import meshcat
+
+__all__ = [
+    "DEFAULT_STEPS",
+    "REPETITIONS",
+    "GaitScene",
+    "Walk",
+    "meshcat_server",
+    "show_gait",
+    "write_html",
+]
+
+DEFAULT_STEPS = 4  # steps walked before the loop restarts
+REPETITIONS = 1_000_000  # loops of the animation (three.js plays it once by default)
+ROOT = "pinbiped"  # meshcat path of the scene, under /meshcat
+GROUND_COLOR = 0x555555
+TOE_PATH_COLOR = 0x2E8B57
+BACKGROUND = ([1.0, 1.0, 1.0], [0.87, 0.89, 0.91])  # top and bottom, RGB 0-1
+_LENGTH_TOL = 1e-6  # link lengths of the gait file and the URDF must agree [m]
+_GROUND_THICKNESS = 0.01  # [m]
+_VFOV = np.radians(75.0)  # meshcat's default perspective camera
+_MIN_ASPECT = 4.0 / 3.0  # widths framed for windows at least this wide
+
+
+def _meshcat() -> Any:
+    """Import meshcat lazily, with an actionable message when it is missing."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # zmq.eventloop.ioloop
+            import meshcat
+            import meshcat.animation
+            import meshcat.geometry
+            import meshcat.transformations
+    except ImportError as exc:
+        raise ImportError(
+            "the pinbiped viewer needs meshcat (>= 0.3.2): `pip install meshcat` "
+            f"or reinstall pinbiped with its dependencies ({exc})"
+        ) from exc
+    return meshcat
+
+
+def _meshcat_visualizer() -> Any:
+    """Pinocchio's MeshcatVisualizer class (imports meshcat lazily)."""
+    _meshcat()
+    from pinocchio.visualize import MeshcatVisualizer
+
+    return MeshcatVisualizer
+
+
+@contextlib.contextmanager
+def meshcat_server() -> Iterator[meshcat.Visualizer]:
+    """A new meshcat server (a subprocess) and a Visualizer on it, ended on exit.
+
+    The server scans upward for free ports from 7000 (web) and 6000 (zmq); its URL is
+    ``vis.url()``. On exit, normal or not, the server is killed by its PID and reaped
+    (``Visualizer.close()`` is broken in meshcat 0.3.2). meshcat's greeting on stdout
+    is swallowed.
+    """
+    mc = _meshcat()
+    with contextlib.redirect_stdout(io.StringIO()):
+        vis = mc.Visualizer()
+    proc = vis.window.server_proc
+    drains: list[threading.Thread] = []
+    try:
+        # Drain the server's pipes so that a long session cannot block on a full pipe.
+        drains += [
+            threading.Thread(target=_drain, args=(pipe,), daemon=True)
+            for pipe in (proc.stdout, proc.stderr)
+            if pipe is not None
+        ]
+        for thread in drains:
+            thread.start()
+        yield vis
+    finally:
+        vis.window.zmq_socket.close(linger=0)
+        proc.kill()
+        proc.wait()
+        for thread in drains:
+            thread.join(timeout=1.0)
+        for pipe in (proc.stdout, proc.stderr):
+            if pipe is not None:
+                pipe.close()
+
+
+def _drain(pipe: io.BufferedReader) -> None:
+    with contextlib.suppress(OSError, ValueError):
+        for _ in iter(pipe.readline, b""):
+            pass
+
+
+@dataclass(frozen=True)
+class Walk:
+    """The gait laid out over several steps: the key frames of the animation.
+
+    Attributes:
+        time: Key times at playback speed 1, from 0 to steps T [s]. At each foot
+            exchange two keys share a time (end of one step, start of the next).
+        step: Step index of each key, 0-based.
+        theta: Absolute link angles of the current step at each key (K x 4) [rad].
+        foot: Current stance foot (x, z) at each key (K x 2) [m].
+        advance: Stance-foot displacement per step: the swing toe's touchdown point
+            relative to the stance foot (x, z) [m].
+    """
+
+    time: np.ndarray
+    step: np.ndarray
+    theta: np.ndarray
+    foot: np.ndarray
+    advance: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Length of one loop at speed 1 [s]."""
+        return float(self.time[-1])
+
+
+class GaitScene:
+    """A gait ready for meshcat: the biped's visual geometry and its poses over several steps.
+
+    Args:
+        gait: The gait (the contents of ``gait.json``).
+        steps: Steps walked before the loop restarts (>= 1).
+        urdf: The biped's URDF (default: the gait's ``model.urdf``).
+        root: Meshcat path of the scene (under ``/meshcat``).
+
+    Raises:
+        InputError: Bad ``steps``, malformed samples, a missing URDF, or a URDF whose
+            links are not those the gait was solved for.
+    """
+
+    def __init__(
+        self,
+        gait: Gait,
+        steps: int = DEFAULT_STEPS,
+        urdf: str | Path | None = None,
+        root: str = ROOT,
+    ) -> None:
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise InputError(f"steps must be a positive integer, got {steps!r}")
+        self.gait = gait
+        self.root = root
+        self.urdf = Path(urdf if urdf is not None else _model_urdf(gait))
+        if not self.urdf.is_file():
+            raise InputError(
+                f"the gait's URDF {str(self.urdf)!r} is not found; give its path (--urdf PATH)"
+            )
+        self.biped = Biped.from_urdf(self.urdf)
+        _check_links(gait, self.biped, self.urdf)
+        t, theta = _samples(gait)
+        self.model = pin.Model(self.biped.model)  # its root joint is moved step by step
+        self.data = self.model.createData()
+        self.visual_model = pin.buildGeomFromUrdf(
+            self.model, str(self.urdf), pin.GeometryType.VISUAL
+        )
+        self.visual_data = pin.GeometryData(self.visual_model)
+        self._root_placement = pin.SE3(self.model.jointPlacements[1])
+        advance = self.biped.toe(theta[-1])
+        period = float(t[-1])
+        self.walk = Walk(
+            time=np.maximum.accumulate(np.concatenate([s * period + t for s in range(steps)])),
+            step=np.repeat(np.arange(steps), len(t)),
+            theta=np.tile(theta, (steps, 1)),
+            foot=np.repeat(np.arange(steps)[:, None] * advance[None, :], len(t), axis=0),
+            advance=advance,
+        )
+
+    @classmethod
+    def from_file(
+        cls, path: str | Path, steps: int = DEFAULT_STEPS, urdf: str | Path | None = None
+    ) -> GaitScene:
+        """Read ``gait.json``; a relative model URDF is looked up from the working
+        directory, then from the gait file's folder."""
+        path = Path(path)
+        gait = Gait.read(path)
+        if urdf is None:
+            given = Path(_model_urdf(gait, path))
+            if not given.is_absolute() and not given.is_file():
+                beside = path.parent / given
+                urdf = beside if beside.is_file() else given
+        return cls(gait, steps=steps, urdf=urdf)
+
+    @property
+    def steps(self) -> int:
+        """Steps walked in one loop."""
+        return int(self.walk.step[-1]) + 1
+
+    def node(self, geometry_name: str) -> str:
+        """Meshcat path (under ``/meshcat``) of a visual geometry object, as Pinocchio names it."""
+        return f"{self.root}/visuals/{geometry_name}"
+
+    def placements(self, key: int) -> dict[str, np.ndarray]:
+        """Poses (4 x 4) of every visual at key frame ``key``, by meshcat node path.
+
+        Pinocchio forward kinematics with the model's root at the current stance foot,
+        in the walk's frame (x forward, z up, first stance foot at the origin), which is
+        the frame of the scene's root node in meshcat (shifted to centre the walk).
+        """
+        foot = self.walk.foot[key]
+        root = pin.SE3(self._root_placement)
+        root.translation = root.translation + np.array([foot[0], 0.0, foot[1]])
+        self.model.jointPlacements[1] = root
+        q = self.biped.to_joint(self.walk.theta[key])
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateGeometryPlacements(self.model, self.data, self.visual_model, self.visual_data)
+        return {
+            self.node(g.name): self.visual_data.oMg[i].homogeneous.copy()
+            for i, g in enumerate(self.visual_model.geometryObjects)
+        }
+
+    def joint_points(self, key: int) -> np.ndarray:
+        """Ankle, knee, hip, knee, toe (x, z) in the world at key frame ``key`` [m]."""
+        return np.asarray(self.biped.points(self.walk.theta[key]) + self.walk.foot[key])
+
+    def toe_path(self, step: int) -> np.ndarray:
+        """The swing toe's path in step ``step`` (N x 2, x and z) [m]."""
+        keys = np.flatnonzero(self.walk.step == step)
+        return np.array([self.joint_points(int(k))[N_LINKS] for k in keys])
+
+    def key_time(self, key: int, speed: float = 1.0) -> float:
+        """Time of key frame ``key`` in the animation played at ``speed`` [s]."""
+        return float(self.walk.time[key]) / speed
+
+    def animation(self, vis: meshcat.Visualizer, speed: float = 1.0) -> Any:
+        """The walk as a ``meshcat.animation.Animation`` for visualizer ``vis``.
+
+        Args:
+            vis: The visualizer the animation is for (its root path is used).
+            speed: Playback rate (1 is real time, > 0).
+        """
+        speed = _check_speed(speed)
+        mc = _meshcat()
+        # Frames are key times in seconds; the clip's frame rate is the playback rate.
+        anim = mc.animation.Animation(default_framerate=speed)
+        for key, t in enumerate(self.walk.time):
+            with anim.at_frame(vis, float(t)) as frame:
+                for node, pose in self.placements(key).items():
+                    frame[node].set_transform(pose)
+        return anim
+
+    def load(self, vis: meshcat.Visualizer) -> Any:
+        """Draw the biped (first key frame), the ground, the toe paths; aim the camera.
+
+        Returns:
+            Pinocchio's ``MeshcatVisualizer`` bound to ``vis``.
+        """
+        mc = _meshcat()
+        mg, tf = mc.geometry, mc.transformations
+        viz = _meshcat_visualizer()(self.model, visual_model=self.visual_model)
+        viz.initViewer(viewer=vis)
+        viz.loadViewerModel(rootNodeName=self.root)
+        for node, pose in self.placements(0).items():
+            vis[node].set_transform(pose)
+        lo, hi = self._extent()
+        # The ground: a thin strip along the slope through the first stance foot.
+        slope = float(self.gait.problem.get("slope", 0.0))
+        along = np.array([np.cos(slope), -np.sin(slope)])
+        normal = np.array([np.sin(slope), np.cos(slope)])
+        s0, s1 = (lo[0] - 0.3) / along[0], (hi[0] + 0.3) / along[0]
+        centre = 0.5 * (s0 + s1) * along - 0.5 * _GROUND_THICKNESS * normal
+        ground = vis[f"{self.root}/ground"]
+        ground.set_object(
+            mg.Box([s1 - s0, 0.02, _GROUND_THICKNESS]),
+            mg.MeshLambertMaterial(color=GROUND_COLOR),
+        )
+        pose = tf.rotation_matrix(slope, [0.0, 1.0, 0.0])
+        pose[[0, 2], 3] = centre
+        ground.set_transform(pose)
+        for step in range(self.steps):
+            path = self.toe_path(step)
+            xyz = np.stack([path[:, 0], np.zeros(len(path)), path[:, 1]]).astype(np.float32)
+            vis[f"{self.root}/toe_path/{step}"].set_object(
+                mg.Line(mg.PointsGeometry(xyz), mg.LineBasicMaterial(color=TOE_PATH_COLOR))
+            )
+        for hidden in ("/Grid", "/Axes"):
+            vis[hidden].set_property("visible", False)
+        vis["/Background"].set_property("top_color", BACKGROUND[0])
+        vis["/Background"].set_property("bottom_color", BACKGROUND[1])
+        self._aim_camera(vis, lo, hi)
+        return viz
+
+    def show(self, vis: meshcat.Visualizer, speed: float = 1.0, play: bool = True) -> Any:
+        """Draw the scene in ``vis`` and set the walk playing in a loop.
+
+        Returns immediately: the browser plays the animation (its controls are in
+        meshcat's "Animations" menu). Returns Pinocchio's ``MeshcatVisualizer``.
+        """
+        anim = self.animation(vis, speed)
+        viz = self.load(vis)
+        vis.set_animation(anim, play=play, repetitions=REPETITIONS)
+        return viz
+
+    def html(self, speed: float = 1.0, vis: meshcat.Visualizer | None = None) -> str:
+        """A self-contained HTML page (three.js and the scene inlined) playing the walk.
+
+        Args:
+            speed: Playback rate (1 is real time, > 0).
+            vis: A visualizer whose scene may be replaced by this one (default: a
+                temporary meshcat server, ended before returning).
+        """
+        speed = _check_speed(speed)
+        if vis is None:
+            with meshcat_server() as temporary:
+                return self.html(speed, temporary)
+        self.show(vis, speed)
+        return str(vis.static_html())
+
+    def write_html(
+        self, path: str | Path, speed: float = 1.0, vis: meshcat.Visualizer | None = None
+    ) -> Path:
+        """Write :meth:`html` to ``path`` atomically (parent folders created)."""
+        path = Path(path)
+        if path.is_dir():
+            raise InputError(f"{path}: is a folder, expected an HTML file name")
+        text = self.html(speed, vis)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    def _extent(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box (x, z) of every joint and toe over the walk [m]."""
+        pts = np.concatenate([self.joint_points(k) for k in range(len(self.walk.time))])
+        return pts.min(axis=0), pts.max(axis=0)
+
+    def _aim_camera(self, vis: meshcat.Visualizer, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Look along +y at the sagittal plane, framing the whole walk.
+
+        meshcat's orbit camera always looks at the world origin, so the scene's root is
+        shifted to put the centre of the walk there.
+        """
+        centre = 0.5 * (lo + hi)
+        half = 0.5 * (hi - lo) + 0.15
+        tan_v = np.tan(0.5 * _VFOV)
+        distance = max(half[0] / (tan_v * _MIN_ASPECT), half[1] / tan_v)
+        shift = np.eye(4)
+        shift[[0, 2], 3] = -centre
+        vis[self.root].set_transform(shift)
+        vis["/Cameras/default"].set_transform(np.eye(4))
+        # The camera's parent "rotated" turns three.js's y-up frame to meshcat's z-up:
+        # local (0, 0, d) is (0, -d, 0) in the world, looking at the origin along +y.
+        vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [0.0, 0.0, float(distance)]
+        )
+
+
+def show_gait(
+    vis: meshcat.Visualizer,
+    gait: Gait,
+    steps: int = DEFAULT_STEPS,
+    speed: float = 1.0,
+    urdf: str | Path | None = None,
+) -> GaitScene:
+    """Show ``gait`` walking ``steps`` steps in a loop in an existing meshcat Visualizer.
+
+    Args:
+        vis: A ``meshcat.Visualizer`` (its server must be running).
+        gait: The gait to show.
+        steps: Steps per loop (>= 1).
+        speed: Playback rate (1 is real time, > 0).
+        urdf: The biped's URDF (default: the gait's ``model.urdf``).
+    """
+    scene = GaitScene(gait, steps=steps, urdf=urdf)
+    scene.show(vis, speed)
+    return scene
+
+
+def write_html(
+    gait: Gait,
+    path: str | Path,
+    steps: int = DEFAULT_STEPS,
+    speed: float = 1.0,
+    urdf: str | Path | None = None,
+) -> Path:
+    """Write a self-contained HTML animation of ``gait`` (works offline from file://)."""
+    return GaitScene(gait, steps=steps, urdf=urdf).write_html(path, speed)
+
+
+def _check_speed(speed: float) -> float:
+    if not (isinstance(speed, (int, float)) and np.isfinite(speed) and speed > 0):
+        raise InputError(f"speed must be a positive number, got {speed!r}")
+    return float(speed)
+
+
+def _model_urdf(gait: Gait, source: Path | None = None) -> str:
+    where = f"{source}: " if source is not None else ""
+    urdf = gait.model.get("urdf") if isinstance(gait.model, dict) else None
+    if not isinstance(urdf, str) or not urdf:
+        raise InputError(f"{where}the gait names no model URDF (model.urdf); give --urdf PATH")
+    return urdf
+
+
+def _samples(gait: Gait) -> tuple[np.ndarray, np.ndarray]:
+    """The sample times [s] and angles [rad], checked."""
+    try:
+        t = np.asarray(gait.samples["t"], dtype=float)
+        theta = np.asarray(gait.samples["theta"], dtype=float)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"the gait has no usable samples.t and samples.theta ({exc!r})") from exc
+    if t.ndim != 1 or len(t) < 2 or theta.shape != (len(t), N_LINKS):
+        raise InputError(
+            f"samples.t must hold N >= 2 times and samples.theta N x {N_LINKS} angles, "
+            f"got shapes {t.shape} and {theta.shape}"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(theta))):
+        raise InputError("samples.t and samples.theta must be finite")
+    if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+        raise InputError("samples.t must increase strictly from 0 to the period")
+    return t, theta
+
+
+def _check_links(gait: Gait, biped: Biped, urdf: Path) -> None:
+    links = gait.model.get("links") if isinstance(gait.model, dict) else None
+    if not isinstance(links, list) or len(links) != N_LINKS:
+        return  # the file does not say; nothing to compare
+    try:
+        expected = np.array([float(link["length"]) for link in links])
+    except (KeyError, TypeError, ValueError):
+        return
+    found = np.array([link.length for link in biped.links])
+    if np.max(np.abs(expected - found)) > _LENGTH_TOL:
+        raise InputError(
+            f"{urdf}: link lengths {np.round(found, 6).tolist()} m differ from the gait's "
+            f"{np.round(expected, 6).tolist()} m; give the URDF the gait was solved for"
+        )
