@@ -282,6 +282,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-return-map", action="store_true", help="skip the stability analysis")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results/)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.add_argument("--html", action="store_true", help="also write DIR/walk.html (meshcat)")
     return p
 
 
@@ -308,7 +309,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         perturb = _perturbation(args.perturb)
         if args.out.exists() and not args.out.is_dir():
             raise InputError(f"--out {args.out}: exists and is not a folder")
-        plan, _ = load_plan(args.gait)
+        plan, gait = load_plan(args.gait)
         law = controller(plan, args.control, args.kp, args.kd)
     except PinbipedError as exc:
         print(f"pinbiped.simulate: error: {exc}", file=sys.stderr)
@@ -328,6 +329,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     figure = walk_figure(plan.biped, steps, args.out / "walk.png")
     if not args.quiet:
         print(_summary(doc, path, figure))
+    if args.html:
+        from .viewer import GaitScene
+
+        scene = GaitScene.from_steps(gait, steps, urdf=plan.biped.source)
+        html = scene.write_html(args.out / "walk.html")
+        if not args.quiet:
+            print(f"wrote {html}")
     return 0 if doc["fell"] is None else 1
 
 

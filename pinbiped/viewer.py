@@ -30,7 +30,7 @@ import os
 import tempfile
 import threading
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -44,6 +44,8 @@ from .model import N_LINKS, Biped
 
 if TYPE_CHECKING:
     import meshcat
+
+    from .walker import Step
 
 __all__ = [
     "DEFAULT_STEPS",
@@ -223,6 +225,32 @@ class GaitScene:
                 beside = path.parent / given
                 urdf = beside if beside.is_file() else given
         return cls(gait, steps=steps, urdf=urdf)
+
+    @classmethod
+    def from_steps(
+        cls, gait: Gait, walked: Sequence[Step], urdf: str | Path | None = None
+    ) -> GaitScene:
+        """A simulated walk (:class:`pinbiped.walker.Step` records with samples) instead of
+        the planned cycle repeated: each step's own duration, angles and landing point."""
+        if not walked or any(len(st.t) < 2 for st in walked):
+            raise InputError("a walk to show needs at least one step simulated with samples")
+        scene = cls(gait, steps=1, urdf=urdf)
+        times, index, thetas, feet = [], [], [], []
+        t0, foot = 0.0, np.zeros(2)
+        for k, st in enumerate(walked):
+            times.append(t0 + st.t)
+            index.append(np.full(len(st.t), k))
+            thetas.append(st.theta)
+            feet.append(np.tile(foot, (len(st.t), 1)))
+            t0, foot = t0 + st.duration, foot + st.landing
+        scene.walk = Walk(
+            time=np.maximum.accumulate(np.concatenate(times)),
+            step=np.concatenate(index),
+            theta=np.concatenate(thetas),
+            foot=np.concatenate(feet),
+            advance=walked[-1].landing,
+        )
+        return scene
 
     @property
     def steps(self) -> int:

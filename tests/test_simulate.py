@@ -164,3 +164,40 @@ def test_cli_bad_input_exits_2(tmp_path: Path, capsys, plan: Plan, args, words) 
     err = capsys.readouterr().err
     assert words in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "w").exists()
+
+
+def test_passive_walk_on_a_slope_and_its_html(tmp_path: Path, biped: Biped) -> None:
+    """Zero torque on a 3° downhill slope with both knees locked: it runs, it says what happened."""
+    from pinbiped.gait import Gait, SolverInfo
+    from pinbiped.viewer import GaitScene
+
+    problem = GaitProblem(biped, GaitOptions(slope=np.radians(3.0), lock_knee="both"))
+    x = solve_problem(problem).x
+    info = SolverInfo("m", True, 1, "ok", 1, 0.0, 0.0, 0.0)
+    gait_path = tmp_path / "gait.json"
+    Gait.from_solution(problem, x, info, str(biped.source)).write(gait_path)
+    code = main(
+        [
+            str(gait_path),
+            "--control",
+            "passive",
+            "--steps",
+            "3",
+            "--no-return-map",
+            "--html",
+            "--out",
+            str(tmp_path / "w"),
+            "--quiet",
+        ]
+    )
+    doc = json.loads((tmp_path / "w" / "walk.json").read_text())
+    assert doc["control"] == "passive"
+    assert (code == 0) == (doc["fell"] is None)
+    if doc["fell"] is not None:
+        assert doc["fell"]["why"]
+    assert (tmp_path / "w" / "walk.html").stat().st_size > 100_000
+    # The scene of a simulated walk follows the simulated steps, not the plan repeated.
+    plan, gait = load_plan(gait_path)
+    steps = walk(walker_for(plan, ComputedTorque(plan)), plan.initial_state(), 2, samples=11)
+    scene = GaitScene.from_steps(gait, steps, urdf=biped.source)
+    assert scene.steps == len(steps) and len(scene.walk.time) == 11 * len(steps)
