@@ -14,6 +14,7 @@ The sweeps' gait files go to ``--work`` (default: ``<out>/data``).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
@@ -29,22 +30,25 @@ SHOWN = (0.5, 0.6, 0.7, 0.8)  # the paper's Fig. 5-7 cases
 
 
 def sweep_model(name: str, urdf: str, periods: list[float], work: Path, args) -> dict:  # type: ignore[no-untyped-def]
-    points = run_sweep(
-        urdf,
-        GaitOptions(),
-        periods,
-        ["none", "stance"],
-        restarts=args.restarts,
-        workers=args.workers,
-        quiet=args.quiet,
-    )
-    write_sweep(urdf, points, work / name)
-    gaits = {}
-    for pt in points:
-        gaits[(round(pt.options.period, 6), pt.options.lock_knee)] = Gait.read(
-            work / name / "runs" / pt.name / "gait.json"
+    """Solve the sweep (or, with --reuse, read the one already in WORK) and read its gaits."""
+    index = work / name / "sweep.json"
+    if not (args.reuse and index.is_file()):
+        points = run_sweep(
+            urdf,
+            GaitOptions(),
+            periods,
+            ["none", "stance"],
+            restarts=args.restarts,
+            workers=args.workers,
+            quiet=args.quiet,
         )
-    return gaits
+        write_sweep(urdf, points, work / name)
+    runs = json.loads(index.read_text())["runs"]
+    return {
+        (round(r["period"], 6), r["lock_knee"]): Gait.read(work / name / r["gait"])
+        for r in runs
+        if round(r["period"], 6) in periods
+    }
 
 
 def figures(name: str, label: str, urdf: str, gaits: dict, out: Path) -> dict:  # type: ignore[no-untyped-def]
@@ -102,11 +106,26 @@ def figures(name: str, label: str, urdf: str, gaits: dict, out: Path) -> dict:  
 
 
 def _argmin(gaits: dict, lock: str) -> tuple[float, float, bool]:  # type: ignore[type-arg]
-    sel = {t: g for (t, lk), g in gaits.items() if lk == lock and g.solver.success}
-    t = min(sel, key=lambda k: sel[k].J)
-    periods = sorted(sel)
-    interior = periods[0] < t < periods[-1]
-    return t, sel[t].J, interior
+    """Lowest converged J of a knee mode: (T, J, interior). Interior: converged points with a
+    higher J on both sides, so the minimum is bracketed by the sweep."""
+    sel = {t: g.J for (t, lk), g in gaits.items() if lk == lock and g.solver.success}
+    t = min(sel, key=lambda k: sel[k])
+    left = any(k < t and j > sel[t] for k, j in sel.items())
+    right = any(k > t and j > sel[t] for k, j in sel.items())
+    return t, sel[t], left and right
+
+
+def _near(
+    t: float, j: float, interior: bool, claim: float, periods: list[float]
+) -> tuple[str, str]:
+    """Text of the finding and the verdict for 'the lowest J is near T = claim'."""
+    if not interior:
+        return (
+            f"no minimum inside {min(periods):g}-{max(periods):g} s: the lowest converged J "
+            f"is at T = {t:g} s (J = {j:.4f}) and J keeps falling toward the end",
+            "no",
+        )
+    return f"lowest J at T = {t:g} s (J = {j:.4f})", "yes" if abs(t - claim) <= 0.05 else "no"
 
 
 def report(results: dict, out: Path, periods: list[float]) -> Path:  # type: ignore[type-arg]
@@ -163,23 +182,27 @@ def report(results: dict, out: Path, periods: list[float]) -> Path:  # type: ign
             if (t, "none") in gaits and (t, "stance") in gaits
         )
         g06 = gaits.get((0.6, "none"))
-        edge = "" if in_free else " (at the edge of the sweep: J still falls beyond it)"
-        edge_l = "" if in_lock else " (at the edge of the sweep)"
+        found_free, verdict_free = _near(t_free, j_free, in_free, 0.6, periods)
+        found_lock, verdict_lock = _near(t_lock, j_lock, in_lock, 0.5, periods)
+        if in_free and in_lock:
+            longer = (
+                f"{t_free:g} s knees free vs {t_lock:g} s locked",
+                "yes" if t_free > t_lock else "no",
+            )
+        else:
+            longer = ("no bracketed minimum in one or both modes", "cannot tell")
         lines += [
             "| the paper says | found here | holds? |",
             "|---|---|---|",
-            f"| lowest J with knee flexion near T = 0.6 s | lowest J at T = {t_free:g} s "
-            f"(J = {j_free:.4f}){edge} | {'yes' if abs(t_free - 0.6) <= 0.05 else 'no'} |",
-            f"| lowest J without knee flexion near T = 0.5 s | lowest J at T = {t_lock:g} s "
-            f"(J = {j_lock:.4f}){edge_l} | {'yes' if abs(t_lock - 0.5) <= 0.05 else 'no'} |",
+            f"| lowest J with knee flexion near T = 0.6 s | {found_free} | {verdict_free} |",
+            f"| lowest J without knee flexion near T = 0.5 s | {found_lock} | {verdict_lock} |",
             f"| knee flexion lowers J | J(knees free) < J(stance locked) at every T: {lower} | "
             f"{'yes' if lower else 'no'} |",
-            f"| knee flexion lengthens the most economical period | {t_free:g} s free vs "
-            f"{t_lock:g} s locked | {'yes' if t_free > t_lock else 'no'} |",
+            f"| knee flexion lengthens the most economical period | {longer[0]} | {longer[1]} |",
             f"| the optimal gait with flexion looks human (knee bent in stance) | largest "
             f"stance-knee flexion {max_flex.get(0.6, float('nan')):.1f}° at T = 0.6 s "
             f"(range over the sweep {min(max_flex.values()):.1f}-{max(max_flex.values()):.1f}°; "
-            f"humans: about 15-20° after heel strike) | see the figures |",
+            f"typical gait-lab values for people: 15-20° in early stance) | partly: see Fig. 5 |",
             f"| feed-forward simulation reproduces the plan | largest angle difference over one "
             f"step {fwd:.1e} rad (all gaits) | yes |",
             "",
@@ -197,15 +220,24 @@ def report(results: dict, out: Path, periods: list[float]) -> Path:  # type: ign
             lines.append("")
         del free, flex
         lines += [f"![{k}]({Path(p).name})" for k, p in figs.items()] + [""]
+    lines += ["## Summary across the parameter sets", ""]
+    for _, label, gaits, _ in results.values():
+        for lock, what in (("none", "knees free"), ("stance", "stance knee locked")):
+            t, j, interior = _argmin(gaits, lock)
+            where = (
+                f"at T = {t:g} s" if interior else f"not bracketed (lowest converged at {t:g} s)"
+            )
+            lines.append(f"* {label}, {what}: minimum of J {where}, J = {j:.4f}.")
     lines += [
-        "## Why the claims may not hold",
         "",
-        "The paper's Table 1 inertias are exactly ten times those of uniform rods (0.067 and",
-        "0.135 kg m² against 0.00675 and 0.0135): with them the legs are very hard to swing,",
-        "which raises J and pushes the economical period to where gravity does more of the",
-        "swinging. The uniform-rod variant is shown beside it. The paper's T, step and J",
-        "values are read off its figures, which this text version does not contain, so only",
-        "the trends can be compared.",
+        "Where the paper's minima do not appear, two possible reasons (not tested here): the",
+        "Table 1 inertias are",
+        "exactly ten times those of uniform rods (0.067 and 0.135 kg m² against 0.00675 and",
+        "0.0135), which makes fast swings expensive; and this objective, ∫u² over one step with",
+        "the step length fixed, rewards slow steps as long as the torque needed to hold the",
+        "posture against gravity stays small, which the knee and ankle torques of a nearly",
+        "straight stance leg do. The paper's own T, J and angle values are in its figures,",
+        "which its text does not contain, so only the trends can be compared here.",
         "",
     ]
     path = out / "REPRODUCTION.md"
@@ -221,6 +253,11 @@ def main() -> None:
     parser.add_argument("--periods", default="0.4:1.2:0.05", help="the sweep (0.4:1.2:0.05)")
     parser.add_argument("--restarts", type=int, default=1)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="redraw from the sweeps already in WORK instead of solving again",
+    )
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args()
     periods = [0.5, 0.6] if args.quick else parse_periods(args.periods)

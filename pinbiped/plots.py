@@ -94,8 +94,11 @@ _LOCK_LABELS = {
 }
 
 
-def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:
-    """J against the period T for each knee mode (the paper's Fig. 9); open marks: not converged."""
+def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:  # type: ignore[type-arg]
+    """J against the period T for each knee mode (the paper's Fig. 9), log scale.
+
+    Filled marks converged, open marks did not; a star marks each mode's lowest J.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.2), constrained_layout=True)
     for n, lock in enumerate(dict.fromkeys(r["lock_knee"] for r in runs)):
@@ -103,25 +106,19 @@ def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:
         t = np.array([r["period"] for r in sel])
         j = np.array([r["J"] for r in sel])
         ok = np.array([r["success"] for r in sel], dtype=bool)
-        ax.plot(t, j, "-", color=f"C{n}", label=_LOCK_LABELS.get(lock, lock))
+        best = int(np.argmin(np.where(ok, j, np.inf)))
+        label = f"{_LOCK_LABELS.get(lock, lock)}: lowest at T = {t[best]:.2f} s"
+        ax.plot(t, j, "-", color=f"C{n}", label=label)
         ax.plot(t[ok], j[ok], "o", color=f"C{n}", ms=4)
         if (~ok).any():
-            ax.plot(t[~ok], j[~ok], "o", mfc="none", color=f"C{n}", ms=6)
-        best = np.argmin(np.where(ok, j, np.inf))
-        ax.annotate(
-            f"min at T = {t[best]:.2f} s",
-            (t[best], j[best]),
-            textcoords="offset points",
-            xytext=(0, 8),
-            ha="center",
-            fontsize=8,
-            color=f"C{n}",
-        )
+            ax.plot(t[~ok], j[~ok], "o", mfc="white", color=f"C{n}", ms=6)
+        ax.plot(t[best], j[best], "*", color=f"C{n}", ms=12, mec="k", mew=0.5)
+    ax.set_yscale("log")
     ax.set_xlabel("step period T [s]")
     ax.set_ylabel(r"J = $\sum_i \int u_i^2\,dt$ [N$^2$ m$^2$ s]")
     ax.set_title(title or "Objective against step period")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     return _save(fig, plt, path)
 
 
