@@ -94,7 +94,7 @@ _LOCK_LABELS = {
 }
 
 
-def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:  # type: ignore[type-arg]
+def j_vs_t_figure(runs: list[dict], path: Path, title: str = "") -> Path:
     """J against the period T for each knee mode (the paper's Fig. 9), log scale.
 
     Filled marks converged, open marks did not; a star marks each mode's lowest J.
