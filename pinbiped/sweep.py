@@ -193,7 +193,7 @@ def run_sweep(
         client = executor = Client(dask_address)
     elif workers > 1:
         executor = ProcessPoolExecutor(max_workers=workers)
-    progress = _Progress(len(grid) * (1 + rounds), quiet)
+    progress = _Progress(len(grid), quiet)  # grows by each round's re-solves
     try:
         jobs = [(urdf, opt, _first_starts(urdf, opt, restarts), maxiter) for opt in grid]
         points = _map(executor, solve_point, jobs, progress)
@@ -215,6 +215,7 @@ def run_sweep(
                     jobs.append((urdf, opt, starts, maxiter))
                     index.append(i)
             improved = False
+            progress.total += len(jobs)
             for i, new in zip(index, _map(executor, solve_point, jobs, progress), strict=True):
                 old = points[i]
                 if new.success and (not old.success or new.J < old.J * (1 - _IMPROVEMENT)):
