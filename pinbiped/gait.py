@@ -14,14 +14,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .errors import InputError
 from .impact import impact
-from .model import Biped
-from .problem import GaitOptions, GaitProblem
+from .model import N_LINKS, Biped
+from .problem import LOCK_MODES, GaitOptions, GaitProblem
 
-__all__ = ["FORMAT", "Gait", "SolverInfo", "write_json"]
+__all__ = ["FORMAT", "Gait", "SolverInfo", "write_json", "write_text"]
 
 FORMAT = "pinbiped.gait/1"
 N_SAMPLES = 121  # includes every check time k T / 24
@@ -38,7 +37,7 @@ class SolverInfo:
     iterations: int
     seconds: float
     constraint_violation: float
-    optimality: float
+    optimality: float | None = None  # not in the contract: other writers may leave it out
 
 
 @dataclass
@@ -69,7 +68,11 @@ class Gait:
         hit = impact(biped, theta_e, rate_e, opt.lock_knee)
         return cls(
             model=_model_dict(biped, urdf),
-            problem=_problem_dict(opt),
+            problem=_problem_dict(opt)
+            | {
+                "objective_weights": problem.weights.tolist(),
+                "J_with_lock_torques": problem.objective(x, np.asarray(opt.weights, dtype=float)),
+            },
             solver=solver,
             J=problem.objective(x),
             knots={
@@ -123,26 +126,19 @@ class Gait:
         """Read a ``gait.json``; :class:`InputError` if it is not one."""
         path = Path(path)
         try:
-            doc = json.loads(path.read_text())
+            doc = json.loads(path.read_text(encoding="utf-8"))
         except OSError as exc:
             raise InputError(f"{path}: cannot read ({exc.strerror})") from exc
+        except UnicodeDecodeError:
+            raise InputError(f"{path}: not a text file, expected a gait.json") from None
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from exc
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise InputError(f"{path}: not a gait file (expected format {FORMAT!r})")
         try:
-            return cls(
-                model=doc["model"],
-                problem=doc["problem"],
-                solver=SolverInfo(**doc["solver"]),
-                J=float(doc["J"]),
-                knots={k: np.asarray(v, dtype=float) for k, v in doc["knots"].items()},
-                samples={k: np.asarray(v, dtype=float) for k, v in doc["samples"].items()},
-                impact=doc["impact"],
-                verification=doc.get("verification", {}),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"{path}: malformed gait file ({exc!r})") from exc
+            return _from_document(cls, doc)
+        except _MalformedError as exc:
+            raise InputError(f"{path}: malformed gait file: {exc}") from None
 
     def options(self) -> GaitOptions:
         """The problem options this gait was solved with."""
@@ -155,6 +151,95 @@ class Gait:
             weights=tuple(p["weights"]),
             segments=p["segments"],
         )
+
+
+class _MalformedError(Exception):
+    """A gait document whose structure breaks the contract (message: where)."""
+
+
+def _section(doc: dict[str, Any], key: str) -> dict[str, Any]:
+    value = doc.get(key)
+    if not isinstance(value, dict):
+        raise _MalformedError(f"{key!r} must be an object")
+    return value
+
+
+def _number(section: dict[str, Any], key: str, where: str) -> float:
+    value = section.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise _MalformedError(f"{where}.{key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _arrays(
+    section: dict[str, Any],
+    keys: tuple[str, ...],
+    where: str,
+    width: int | None,
+    rows: int | None = None,
+) -> dict[str, np.ndarray]:
+    out = {}
+    for key in keys:
+        try:
+            arr = np.asarray(section[key], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            raise _MalformedError(f"{where}.{key} must be a list of numbers") from None
+        shape_ok = arr.ndim == (1 if width is None else 2) and (
+            width is None or arr.shape[1] == width
+        )
+        if not shape_ok or (rows is not None and len(arr) != rows) or not np.all(np.isfinite(arr)):
+            raise _MalformedError(
+                f"{where}.{key} has shape {arr.shape}, expected rows of {width or 1}"
+            )
+        out[key] = arr
+    return out
+
+
+def _from_document(cls: type[Gait], doc: dict[str, Any]) -> Gait:
+    """Check the structure of a gait document (the contract's keys and shapes) and load it."""
+    model, problem, solver = (
+        _section(doc, "model"),
+        _section(doc, "problem"),
+        _section(doc, "solver"),
+    )
+    if not isinstance(model.get("urdf"), str) or not isinstance(model.get("links"), list):
+        raise _MalformedError("model.urdf must be a path and model.links a list")
+    for key in ("period", "step_length", "slope"):
+        _number(problem, key, "problem")
+    segments = problem.get("segments")
+    if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
+        raise _MalformedError(f"problem.segments must be a positive integer, got {segments!r}")
+    if problem.get("lock_knee") not in LOCK_MODES:
+        raise _MalformedError(f"problem.lock_knee must be one of {', '.join(LOCK_MODES)}")
+    weights = problem.get("weights")
+    if not isinstance(weights, list) or len(weights) != N_LINKS:
+        raise _MalformedError("problem.weights must be a list of 4 numbers")
+    fields = {f.name for f in SolverInfo.__dataclass_fields__.values()}
+    known = {k: v for k, v in solver.items() if k in fields}
+    try:
+        info = SolverInfo(**known)
+    except TypeError as exc:
+        raise _MalformedError(f"solver: {exc}") from None
+    knots_doc, samples_doc = _section(doc, "knots"), _section(doc, "samples")
+    knots = _arrays(knots_doc, ("t",), "knots", None, segments + 1)
+    knots |= _arrays(
+        knots_doc, ("theta", "dtheta", "ddtheta", "dddtheta"), "knots", N_LINKS, segments + 1
+    )
+    samples = _arrays(samples_doc, ("t",), "samples", None)
+    n = len(samples["t"])
+    samples |= _arrays(samples_doc, ("theta", "dtheta", "ddtheta", "torque"), "samples", N_LINKS, n)
+    samples |= _arrays(samples_doc, ("toe", "ground_reaction"), "samples", 2, n)
+    verification = doc.get("verification", {})
+    return cls(
+        model=model,
+        problem=problem,
+        solver=info,
+        J=_number(doc, "J", "gait"),
+        knots=knots,
+        samples=samples,
+        impact=_section(doc, "impact"),
+        verification=verification if isinstance(verification, dict) else {},
+    )
 
 
 def _model_dict(biped: Biped, urdf: str) -> dict[str, Any]:
@@ -178,14 +263,14 @@ def _ground_reaction(
     biped: Biped, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray
 ) -> np.ndarray:
     """Force of the ground on the stance foot, F = m (a_com - g), (Fx, Fz) [N]."""
-    model, data = biped.model, biped.data
-    g = model.gravity.linear
-    out = []
-    for th, dth, ddth in zip(theta, dtheta, ddtheta, strict=True):
-        q, v, a = biped.to_joint(th), biped.rates_to_joint(dth), biped.rates_to_joint(ddth)
-        pin.centerOfMass(model, data, q, v, a)
-        out.append(biped.total_mass * (data.acom[0] - g)[[0, 2]])
-    return np.array(out)
+    return np.array(
+        [
+            biped.ground_reaction(
+                biped.to_joint(th), biped.rates_to_joint(dth), biped.rates_to_joint(ddth)
+            )
+            for th, dth, ddth in zip(theta, dtheta, ddtheta, strict=True)
+        ]
+    )
 
 
 def _plain(obj: Any) -> Any:
@@ -202,14 +287,21 @@ def _plain(obj: Any) -> Any:
 
 
 def write_json(path: str | Path, doc: dict[str, Any]) -> Path:
-    """Write a JSON document atomically: to a temporary file, then renamed."""
+    """Write a JSON document atomically (see :func:`write_text`); NaN is refused."""
+    return write_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n")
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a text file atomically: to a temporary file beside it, then renamed.
+
+    An interrupted write leaves the previous file or nothing, never half a file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(doc, fh, indent=1, allow_nan=False)
-            fh.write("\n")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private

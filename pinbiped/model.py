@@ -101,9 +101,11 @@ class Biped:
         """Load a biped from a URDF file."""
         path = Path(path)
         try:
-            xml = path.read_text()
+            xml = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise ModelError(f"{path}: cannot read the URDF ({exc.strerror})") from exc
+        except UnicodeDecodeError:
+            raise ModelError(f"{path}: not a text file, expected URDF (XML)") from None
         return cls(xml, source=str(path))
 
     # -- validation -----------------------------------------------------------------
@@ -131,11 +133,25 @@ class Biped:
             )
         if self.model.frames[self.model.getFrameId(TOE_FRAME)].parentJoint != N_LINKS:
             raise ModelError(f"{self.source}: {TOE_FRAME!r} is not attached to the swing shank")
+        if model.inertias[0].mass > 0.0:
+            raise ModelError(
+                f"{self.source}: the root link (the stance foot) has mass "
+                f"{model.inertias[0].mass:g} kg; it must be massless (lump a foot into the shank)"
+            )
         for j in range(1, model.njoints):
-            if model.inertias[j].mass <= 0.0:
+            inertia = model.inertias[j]
+            if not inertia.mass > 0.0:
                 raise ModelError(
                     f"{self.source}: link of joint {model.names[j]!r} has mass "
-                    f"{model.inertias[j].mass} kg, expected > 0"
+                    f"{inertia.mass} kg, expected > 0"
+                )
+            moments = np.linalg.eigvalsh(inertia.inertia)
+            tol = 1e-12 * max(1.0, moments.max())
+            if moments.min() <= 0.0 or 2 * moments.max() > moments.sum() + tol:
+                raise ModelError(
+                    f"{self.source}: link of joint {model.names[j]!r} has principal moments of "
+                    f"inertia {np.round(moments, 8).tolist()} kg m^2; expected all > 0 and each "
+                    "at most the sum of the other two (triangle inequality)"
                 )
 
     def _conventions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -232,6 +248,11 @@ class Biped:
     def total_mass(self) -> float:
         """Sum of the link masses [kg]."""
         return float(sum(inertia.mass for inertia in self.model.inertias))
+
+    def ground_reaction(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Force of the ground on the stance foot, F = m (a_com - g), (Fx, Fz) [N]."""
+        pin.centerOfMass(self.model, self.data, q, v, a)
+        return np.asarray(self.total_mass * (self.data.acom[0] - self.model.gravity.linear))[[0, 2]]
 
     @property
     def name(self) -> str:

@@ -3,8 +3,9 @@
 Exact derivatives throughout: the objective's gradient by the chain rule
 through ``pin.computeRNEADerivatives`` and the Hermite basis, with a
 Gauss-Newton Hessian; exact Jacobians and Hessians of the toe constraints;
-the impact constraint's derivatives from the KKT system (exact in the rates,
-central differences in the angles). Knee flexion is a ``LinearConstraint``;
+the impact constraint θ'(0) = R(θ(T)) θ'(T) with R and ∂R/∂θ exact from the
+differentiated KKT system (only ∂²R/∂θ² by central differences). Knee
+flexion is a ``LinearConstraint``;
 the foot exchange of the angles and knee locks are eliminated from x.
 """
 
@@ -18,10 +19,12 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import LinearConstraint, NonlinearConstraint, OptimizeResult, minimize
 
+from .cli import Parser, check_output_dir
 from .errors import InputError, PinbipedError
 from .gait import Gait, SolverInfo
 from .model import Biped
@@ -34,6 +37,8 @@ __all__ = ["Solution", "main", "solve", "solve_problem"]
 
 CONSTRAINT_TOL = 1e-8  # max constraint violation of a converged solution [m, rad/s]
 OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence (scaled variables)
+FIRST_RUN_ITERATIONS = 400  # then a second run with a milder scaling
+ACCEPT_OPTIMALITY = 1e-6  # largest optimality a run stopped by trust-constr's xtol may keep
 BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
 _CONVERGED = 3  # trust-constr's status when the callback ends the run
 
@@ -51,9 +56,12 @@ class Solution:
         """Objective value, Eq. (7) [N² m² s]."""
         return self.problem.objective(self.x)
 
-    def gait(self, urdf: str) -> Gait:
+    def gait(self, urdf: str, verify: bool = True) -> Gait:
         """The full result, as written to ``gait.json``."""
-        return Gait.from_solution(self.problem, self.x, self.info, urdf)
+        gait = Gait.from_solution(self.problem, self.x, self.info, urdf)
+        if verify:  # the paper's Fig. 10 check, gait.json's "verification"
+            gait.verification = confirm_plan(self.problem, self.x)
+        return gait
 
 
 class _Scaled:
@@ -65,7 +73,7 @@ class _Scaled:
     slowly on such a problem unless it is preconditioned this way.
     """
 
-    def __init__(self, problem: GaitProblem, x0: np.ndarray, floor: float = 1e-8) -> None:
+    def __init__(self, problem: GaitProblem, x0: np.ndarray, floor: float) -> None:
         self.problem, self.x0 = problem, x0
         w, v = np.linalg.eigh(problem.gauss_newton_hessian(x0))
         self.P = v / np.sqrt(np.maximum(w, floor * w.max()))
@@ -106,39 +114,68 @@ class _Scaled:
         return np.asarray(self.P.T @ self.problem.gauss_newton_hessian(self.x(y)) @ self.P)
 
 
-def solve_problem(
-    problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = 3000
-) -> Solution:
-    """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`)."""
-    x0 = problem.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
-    scaled = _Scaled(problem, x0)
+def _converged(intermediate_result: OptimizeResult) -> bool:
+    """trust-constr callback: stop at a KKT point of the problem itself.
 
-    def converged(intermediate_result: OptimizeResult) -> bool:
-        # trust-constr's own gtol test ignores the barrier parameter, so with
-        # inequalities it can stop on a barrier subproblem, biased by ~μ per
-        # active constraint. Stop only at a KKT point of the problem itself.
-        r = intermediate_result
-        return bool(
-            r.optimality < OPTIMALITY_TOL
-            and r.constr_violation < 1e-2 * CONSTRAINT_TOL
-            and r.barrier_parameter < BARRIER_TOL
-        )
+    trust-constr's own gtol test ignores the barrier parameter, so with
+    inequalities it can stop on a barrier subproblem, biased by ~μ per active
+    constraint.
+    """
+    r = intermediate_result
+    return bool(
+        r.optimality < OPTIMALITY_TOL
+        and r.constr_violation < 1e-2 * CONSTRAINT_TOL
+        and r.barrier_parameter < BARRIER_TOL
+    )
 
-    start = time.perf_counter()
+
+def _trust_constr(problem: GaitProblem, x0: np.ndarray, floor: float, maxiter: int) -> Any:
+    """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`)."""
+    scaled = _Scaled(problem, x0, floor)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" chatter
-        res: OptimizeResult = minimize(
+        res = minimize(
             scaled.objective,
             np.zeros(problem.n_x),
             jac=scaled.gradient,
             hess=scaled.hessian,
             method="trust-constr",
             constraints=scaled.constraints(),
-            callback=converged,
+            callback=_converged,
             options={"gtol": 1e-12, "xtol": 1e-12, "barrier_tol": BARRIER_TOL, "maxiter": maxiter},
         )
+    res.x = scaled.x(np.asarray(res.x))
+    return res
+
+
+def _accepted(res: Any) -> bool:
+    return bool(
+        res.status in (1, 2, _CONVERGED)
+        and res.constr_violation <= CONSTRAINT_TOL
+        and res.optimality <= ACCEPT_OPTIMALITY
+    )
+
+
+def solve_problem(
+    problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = 3000
+) -> Solution:
+    """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`).
+
+    A first run whitens the Gauss-Newton Hessian almost fully (eigenvalue floor
+    1e-8 of the largest: fastest where it works); if it has not converged in
+    ``FIRST_RUN_ITERATIONS``, a second run continues from where it stopped with
+    a milder scaling (floor 1e-2), which converges where the first stalls (for
+    instance the uniform-rod model at T >= 0.65 s). Iterations and seconds are
+    the totals of both.
+    """
+    x0 = problem.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
+    start = time.perf_counter()
+    res = _trust_constr(problem, x0, 1e-8, min(maxiter, FIRST_RUN_ITERATIONS))
+    iterations = int(res.nit)
+    if not _accepted(res) and maxiter > iterations:
+        res = _trust_constr(problem, np.asarray(res.x), 1e-2, maxiter - iterations)
+        iterations += int(res.nit)
     seconds = time.perf_counter() - start
-    violation = float(res.constr_violation)
     message = str(res.message)
     if res.status == _CONVERGED:
         message = (
@@ -147,15 +184,15 @@ def solve_problem(
         )
     info = SolverInfo(
         method="scipy.optimize.minimize(method='trust-constr')",
-        success=bool(res.status in (1, 2, _CONVERGED) and violation <= CONSTRAINT_TOL),
+        success=_accepted(res),
         status=int(res.status),
         message=message,
-        iterations=int(res.nit),
+        iterations=iterations,
         seconds=seconds,
-        constraint_violation=violation,
+        constraint_violation=float(res.constr_violation),
         optimality=float(res.optimality),
     )
-    return Solution(problem, scaled.x(np.asarray(res.x)), info)
+    return Solution(problem, np.asarray(res.x), info)
 
 
 def solve(
@@ -177,11 +214,6 @@ def solve(
 # -- command line ---------------------------------------------------------------------
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _positive(text: str) -> float:
     try:
         value = float(text)
@@ -193,7 +225,7 @@ def _positive(text: str) -> float:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m pinbiped.optimize", description=__doc__.splitlines()[0])
+    p = Parser(prog="python -m pinbiped.optimize", description=__doc__.splitlines()[0])
     p.add_argument("--urdf", help="biped URDF (default: the shipped Table 1 model)")
     p.add_argument(
         "--period",
@@ -251,6 +283,12 @@ def _summary(gait: Gait, path: Path) -> str:
             f"touchdown time error {touchdown}, "
             f"lowest toe height in the step {v['forward_min_toe_height']:.1e} m"
         )
+        late = v["touchdown_time_error"]
+        if late is None or abs(late) > 1e-6 or (v["forward_min_toe_height"] or 0.0) < -1e-9:
+            lines.append(
+                "warning: in the forward simulation the swing toe reaches the ground away "
+                "from T (the plan dips below the ground between the check times k T / 24)"
+            )
     lines.append(f"wrote {path}")
     return "\n".join(lines)
 
@@ -269,8 +307,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             lock_knee=locks[0],
             segments=args.segments,
         )
-        if args.out.exists() and not args.out.is_dir():
-            raise InputError(f"--out {args.out}: exists and is not a folder")
+        check_output_dir(args.out)
         if args.restarts < 0 or args.workers < 1:
             raise InputError("--restarts must be >= 0 and --workers >= 1")
         problem = GaitProblem(biped, options)
@@ -284,7 +321,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     solution = solve_problem(problem)
     gait = solution.gait(urdf)
-    gait.verification = confirm_plan(problem, solution.x)
     path = gait.write(args.out / "gait.json")
     if not args.quiet:
         print(_summary(gait, path))

@@ -3,7 +3,7 @@
 Decision vector x: the scaled knot coefficients C (Eq. 10, see
 :mod:`pinbiped.hermite`) left free by the constraints that are linear in them,
 C = Z x + z0: the foot exchange of the angles (Eq. 4) and, with locked knees,
-θ2 ≡ θ1 (stance) and θ4 ≡ θ3 (swing). What remains:
+θ2 ≡ θ1 ("stance"; with "both", also θ4 ≡ θ3). What remains:
 
 * objective, Eq. (7): J = Σ_i k_wi ∫ u_i² dt, Gauss-Legendre quadrature per
   subsection, u from ``pin.rnea`` (Eq. 1 and 8); exact gradient and a
@@ -226,10 +226,10 @@ class GaitProblem:
         self._cache_key, self._cache = key, _Evaluation(tau, dtau)
         return self._cache
 
-    def objective(self, x: np.ndarray) -> float:
-        """J of Eq. (7) [N² m² s]."""
+    def objective(self, x: np.ndarray, weights: np.ndarray | None = None) -> float:
+        """J of Eq. (7) [N² m² s]; ``weights`` replace the effective k_wi if given."""
         tau = self._evaluate(x).tau
-        return float(self.w_quad @ (tau**2 @ self.weights))
+        return float(self.w_quad @ (tau**2 @ (self.weights if weights is None else weights)))
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
         """dJ/dx, exact."""

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
+from .cli import Parser, check_output_dir
 from .control import CONTROLS, ComputedTorque, Controller, FeedForward, Passive, Plan
 from .errors import InputError, PinbipedError, SolverError
 from .gait import Gait, write_json
@@ -256,13 +257,8 @@ def stability(plan: Plan, walker: Walker, eps: float = 1e-6) -> dict[str, Any]:
     }
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m pinbiped.simulate", description=__doc__.splitlines()[0])
+    p = Parser(prog="python -m pinbiped.simulate", description=__doc__.splitlines()[0])
     p.add_argument("gait", help="a gait.json written by python -m pinbiped.optimize")
     p.add_argument("--steps", type=int, default=10, help="steps to walk (10)")
     p.add_argument(
@@ -307,8 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.control == "feedback" and not (args.kp > 0 and args.kd > 0):
             raise InputError(f"--kp and --kd must be positive, got {args.kp}, {args.kd}")
         perturb = _perturbation(args.perturb)
-        if args.out.exists() and not args.out.is_dir():
-            raise InputError(f"--out {args.out}: exists and is not a folder")
+        check_output_dir(args.out)
         plan, gait = load_plan(args.gait)
         law = controller(plan, args.control, args.kp, args.kd)
     except PinbipedError as exc:

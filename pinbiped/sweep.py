@@ -41,7 +41,7 @@ def parse_periods(text: str) -> list[float]:
             values = [round(start + k * step, 12) for k in range(n)]
         else:
             values = [float(v) for v in text.split(",")]
-    except ValueError:
+    except (ValueError, OverflowError):
         raise InputError(
             f"--period {text!r}: expected seconds as S, S1,S2,... or START:STOP:STEP "
             "with STEP > 0 and STOP >= START"

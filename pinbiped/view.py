@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
+from .cli import Parser, check_output_file
 from .errors import InputError, PinbipedError
 from .viewer import DEFAULT_STEPS, GaitScene, meshcat_server
 
@@ -37,13 +38,8 @@ _STOP_SIGNALS = tuple(
 )
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = Parser(
         prog=PROG,
         description="Watch a gait walk in meshcat: live in the browser, or as a standalone "
         "HTML file. Live, the URL is the first line printed; Ctrl-C or SIGTERM ends it.",
@@ -146,8 +142,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         steps = _positive_int("--steps", args.steps)
         speed = _positive_float("--speed", args.speed)
-        if args.html is not None and args.html.is_dir():
-            raise InputError(f"--html {args.html}: is a folder, expected a file name")
+        if args.html is not None:
+            check_output_file(args.html, "--html")
         scene = GaitScene.from_file(args.gait, steps=steps, urdf=args.urdf)
     except PinbipedError as exc:
         print(f"pinbiped.view: error: {exc}", file=sys.stderr)

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
-import tempfile
 import threading
 import warnings
 from collections.abc import Iterator, Sequence
@@ -39,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InputError
-from .gait import Gait
+from .gait import Gait, write_text
 from .model import N_LINKS, Biped
 
 if TYPE_CHECKING:
@@ -384,18 +382,7 @@ class GaitScene:
         path = Path(path)
         if path.is_dir():
             raise InputError(f"{path}: is a folder, expected an HTML file name")
-        text = self.html(speed, vis)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_text(path, self.html(speed, vis))
 
     def _extent(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (x, z) of every joint and toe over the walk [m]."""

@@ -125,9 +125,7 @@ class Walker:
 
         def lift(t: float, y: np.ndarray) -> float:
             acc = self._acceleration(t, y)[N_LINKS:]
-            pin.centerOfMass(model, data, y[:N_LINKS], y[N_LINKS:], acc)
-            force = biped.total_mass * (data.acom[0] - model.gravity.linear)[[0, 2]]
-            return float(self.normal @ force)
+            return float(self.normal @ biped.ground_reaction(y[:N_LINKS], y[N_LINKS:], acc))
 
         for event in (toe, hip, lift):
             event.terminal = True  # type: ignore[attr-defined]

@@ -16,6 +16,12 @@ def _gait() -> Gait:
     info = SolverInfo("m", True, 1, "ok", 3, 0.1, 0.0, 1e-9)
     knots = {k: np.zeros((2, 4)) for k in ("theta", "dtheta", "ddtheta", "dddtheta")}
     knots["t"] = np.array([0.0, 0.6])
+    samples = {k: np.zeros((3, 4)) for k in ("theta", "dtheta", "ddtheta", "torque")}
+    samples |= {
+        "t": np.linspace(0, 0.6, 3),
+        "toe": np.zeros((3, 2)),
+        "ground_reaction": np.zeros((3, 2)),
+    }
     return Gait(
         model={"name": "x", "urdf": "x.urdf", "links": []},
         problem={
@@ -29,7 +35,7 @@ def _gait() -> Gait:
         solver=info,
         J=1.5,
         knots=knots,
-        samples={"t": np.linspace(0, 0.6, 3)},
+        samples=samples,
         impact={"impulse": [0.0, 1.0]},
     )
 
@@ -57,3 +63,34 @@ def test_refuses_what_is_not_a_gait(tmp_path: Path, text: str) -> None:
     path.write_text(text)
     with pytest.raises(InputError):
         Gait.read(path)
+
+
+@pytest.mark.parametrize(
+    ("edit", "words"),
+    [
+        (lambda d: d.pop("knots"), "'knots' must be an object"),
+        (lambda d: d.update(knots=[]), "'knots' must be an object"),
+        (lambda d: d["problem"].update(period="abc"), "problem.period"),
+        (lambda d: d["problem"].update(segments="abc"), "problem.segments"),
+        (lambda d: d["knots"].pop("dddtheta"), "knots.dddtheta"),
+        (lambda d: d["samples"].update(theta=[[1, 2]]), "samples.theta"),
+        (lambda d: d["model"].update(urdf=3), "model.urdf"),
+        (lambda d: d.update(model=[]), "'model' must be an object"),
+    ],
+)
+def test_hand_edited_files_are_refused_by_name(tmp_path: Path, edit, words) -> None:
+    path = _gait().write(tmp_path / "gait.json")
+    doc = json.loads(path.read_text())
+    edit(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match=words):
+        Gait.read(path)
+
+
+def test_files_of_other_writers_without_optional_keys_load(tmp_path: Path) -> None:
+    path = _gait().write(tmp_path / "gait.json")
+    doc = json.loads(path.read_text())
+    del doc["solver"]["optimality"]
+    doc["solver"]["extra"] = "ignored"
+    path.write_text(json.dumps(doc))
+    assert Gait.read(path).solver.optimality is None

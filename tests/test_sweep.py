@@ -53,7 +53,7 @@ def test_executors_agree() -> None:
     ) as cluster:
         dask = _run(dask_address=cluster.scheduler_address)
     for a, b, c in zip(inline, pool, dask, strict=True):
-        assert a.success and b.success and c.success
+        assert a.success and b.success and c.success, (a.info, b.info, c.info)
         assert pytest.approx(a.J, rel=1e-10) == b.J
         assert pytest.approx(a.J, rel=1e-10) == c.J
         np.testing.assert_allclose(a.knots, c.knots, atol=1e-5)

@@ -1,0 +1,38 @@
+"""Shared command-line pieces: one-line argument errors, output folders checked up front."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["Parser", "check_output_dir", "check_output_file"]
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message (exit status 2, no usage block)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def check_output_dir(path: Path, option: str = "--out") -> None:
+    """Raise InputError unless ``path`` is, or can be made, a writable folder.
+
+    Checked before any work, so that a long solve is not lost at the end.
+    """
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path}: exists and is not a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: {parent} is a file, not a folder")
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Raise InputError unless a file can be written at ``path`` (its folder checked)."""
+    if path.exists() and path.is_dir():
+        raise InputError(f"{option} {path}: is a folder, expected a file name")
+    check_output_dir(path.parent, option)
