@@ -76,3 +76,37 @@ def test_foot_exchange_branch_and_geometry(biped: Biped) -> None:
 def test_bad_urdfs_are_refused(xml: str, words: str) -> None:
     with pytest.raises(ModelError, match=words):
         Biped(xml)
+
+
+def _edited(old: str, new: str) -> str:
+    from pinbiped.paths import shipped_urdf
+
+    xml = shipped_urdf().read_text()
+    assert old in xml
+    return xml.replace(old, new, 1)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        (
+            '<link name="stance_foot"/>',
+            '<link name="stance_foot"><inertial><mass value="1.0"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>',
+            "root link",
+        ),
+        ('iyy="0.067"', 'iyy="-0.067"', "principal moments"),
+        ('izz="0.00067"', 'izz="0.5"', "triangle inequality"),
+        ('<mass value="0.4"/>', '<mass value="0.0"/>', "expected > 0"),
+    ],
+)
+def test_unphysical_links_are_refused(old: str, new: str, words: str) -> None:
+    with pytest.raises(ModelError, match=words):
+        Biped(_edited(old, new))
+
+
+def test_binary_file_is_refused(tmp_path) -> None:
+    path = tmp_path / "b.urdf"
+    path.write_bytes(bytes(range(256)))
+    with pytest.raises(ModelError, match="not a text file"):
+        Biped.from_urdf(path)

@@ -87,6 +87,8 @@ def test_cli_benchmark(tmp_path: Path) -> None:
         (["--urdf", "nowhere.urdf"], "cannot read"),
         (["--step-length", "3"], "out of reach"),
         (["--slope", "60"], "slope"),
+        (["--period", "0.5:inf:0.1"], "--period"),
+        (["--period", "nan"], "positive"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys, args, words) -> None:
@@ -133,3 +135,10 @@ def test_default_start_reaches_the_lowest_j_of_many_starts(biped: Biped, lock, p
             found.append(sol.J)
     assert found, "no random start converged"
     assert min(found) * (1 + 1e-7) >= default.J, (default.J, found)
+
+
+def test_out_below_a_file_is_refused_before_solving(tmp_path: Path, capsys) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["--out", str(blocker / "sub")]) == 2
+    assert "is a file" in capsys.readouterr().err
