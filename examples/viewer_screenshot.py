@@ -18,22 +18,11 @@ import tempfile
 from pathlib import Path
 
 from pinbiped import Gait, shipped_urdf
-from pinbiped.viewer import GaitScene
+from pinbiped.viewer import CHROMIUM_FLAGS, GaitScene
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/lib/chromium/chromium"
-FLAGS = [  # software WebGL, headless, as root (see the project's design notes)
-    "--headless=new",
-    "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-extensions",
-    "--disable-dev-shm-usage",
-]
+FLAGS = CHROMIUM_FLAGS
 READY = """() => typeof viewer !== "undefined" && viewer.animator.actions.length > 0
     && viewer.scene_tree.children["meshcat"] !== undefined"""
 SEEK = """async (t) => {
@@ -62,7 +51,7 @@ def screenshot(scene: GaitScene, out: Path, phase: float = 1.3, chromium: str = 
     with tempfile.TemporaryDirectory() as tmp:
         html = scene.write_html(Path(tmp) / "walk.html")
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=FLAGS)
+            browser = p.chromium.launch(executable_path=chromium, args=list(FLAGS))
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 720})
                 page.goto(html.as_uri())

@@ -46,6 +46,7 @@ if TYPE_CHECKING:
     from .walker import Step
 
 __all__ = [
+    "CHROMIUM_FLAGS",
     "DEFAULT_STEPS",
     "REPETITIONS",
     "GaitScene",
@@ -55,6 +56,18 @@ __all__ = [
     "write_html",
 ]
 
+CHROMIUM_FLAGS = (  # headless Chromium rendering meshcat's WebGL in software, as root
+    "--headless=new",
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--disable-dev-shm-usage",
+)
 DEFAULT_STEPS = 4  # steps walked before the loop restarts
 REPETITIONS = 1_000_000  # loops of the animation (three.js plays it once by default)
 ROOT = "pinbiped"  # meshcat path of the scene, under /meshcat

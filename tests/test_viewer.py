@@ -30,23 +30,10 @@ import pytest
 from pinbiped import Biped, Gait, InputError, shipped_urdf
 from pinbiped.model import exchange_angles
 from pinbiped.view import main
-from pinbiped.viewer import GaitScene, meshcat_server, show_gait, write_html
+from pinbiped.viewer import CHROMIUM_FLAGS, GaitScene, meshcat_server, show_gait, write_html
 
 CHROMIUM = Path(os.environ.get("PINBIPED_CHROMIUM", "/usr/lib/chromium/chromium"))
-# design.md: flags that render WebGL headless with SwiftShader. Playwright makes its own
-# fresh profile (it refuses --user-data-dir in args).
-FLAGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-extensions",
-    "--disable-dev-shm-usage",
-]
+FLAGS = CHROMIUM_FLAGS  # Playwright makes its own profile (it refuses --user-data-dir)
 TAG = "PINBIPED_TEST_TAG"
 STEPS = 3
 ROOT = ["meshcat", "pinbiped"]
@@ -212,7 +199,7 @@ def _check_drawn_and_moving(first: bytes, second: bytes) -> None:
 def _browser(sync_playwright: Any) -> Iterator[Any]:
     """A page in headless Chromium (1280 x 720); fails on uncaught page errors."""
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS)
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(FLAGS))
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 720})
             errors: list[str] = []
