@@ -14,6 +14,7 @@ The sweeps' gait files go to ``--work`` (default: ``<out>/data``).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 from pathlib import Path
@@ -212,6 +213,19 @@ def report(results: dict, out: Path, periods: list[float]) -> Path:  # type: ign
             f"foot {lift:.3f} m/s (>= 0: it leaves the ground freely).",
             "",
         ]
+        for lock in ("none", "stance"):
+            conv = sorted(
+                (t, g.J) for (t, lk), g in gaits.items() if lk == lock and g.solver.success
+            )
+            for (t0, j0), (t1, j1) in itertools.pairwise(conv):
+                if max(j0, j1) > 3 * min(j0, j1):
+                    lines.append(
+                        f"J jumps from {j0:.4f} at T = {t0:g} s to {j1:.4f} at T = {t1:g} s "
+                        f"({'knees free' if lock == 'none' else 'stance locked'}): the optimum "
+                        "moves to a different family of gaits there, and the curve is not smooth "
+                        "(neighbour warm starts did not continue the cheaper family)."
+                    )
+                    lines.append("")
         if g06 is not None:
             lines.append(
                 f"At T = 0.6 s with knees free: J = {g06.J:.6f}, impact energy loss "
@@ -250,7 +264,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="figures and REPRODUCTION.md")
     parser.add_argument("--work", type=Path, help="sweep gait files (default OUT/data)")
     parser.add_argument("--quick", action="store_true", help="T = 0.5, 0.6 s, Table 1 only")
-    parser.add_argument("--periods", default="0.4:1.2:0.05", help="the sweep (0.4:1.2:0.05)")
+    parser.add_argument("--periods", default="0.4:1.2:0.1", help="the sweep (0.4:1.2:0.1)")
     parser.add_argument("--restarts", type=int, default=1)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument(
