@@ -43,7 +43,7 @@ def test_executors_agree() -> None:
 
     Bit-for-bit equality is not on offer: Eigen's vectorised kernels round
     differently with the arrays' memory alignment, and trust-constr's path
-    amplifies that; J agrees to solver precision.
+    amplifies that; J and the gait agree to solver precision.
     """
     distributed = pytest.importorskip("dask.distributed")
     inline = _run()
@@ -56,7 +56,12 @@ def test_executors_agree() -> None:
         assert a.success and b.success and c.success, (a.info, b.info, c.info)
         assert pytest.approx(a.J, rel=1e-10) == b.J
         assert pytest.approx(a.J, rel=1e-10) == c.J
-        np.testing.assert_allclose(a.knots, c.knots, atol=1e-5)
+        # The gait itself: knot angles [rad] and rates [rad/s]. The knots' second and
+        # third derivatives are left out: J is nearly flat along torque-free motions (the
+        # Gauss-Newton Hessian's condition number is ~1e13), so a solve converged to
+        # optimality 1e-8 fixes them only to ~1e-4 relative, executor or not.
+        for other in (b, c):
+            np.testing.assert_allclose(other.knots[:, :2], a.knots[:, :2], rtol=0, atol=1e-5)
 
 
 def test_cli_sweep_writes_runs_sweep_json_and_figure(tmp_path: Path) -> None:
