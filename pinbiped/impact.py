@@ -175,14 +175,35 @@ def rate_map(biped: Biped, theta: np.ndarray, lock_knee: str = "none") -> np.nda
 
     θ'+ is relabelled for the next step, as in :attr:`ImpactResult.velocity_after`.
     """
+    return _rate_system(biped, theta, lock_knee).r
+
+
+@dataclass(frozen=True)
+class _RateSystem:
+    """K X = B for the rate map: X holds v+ and the impulses per unit link rate."""
+
+    q: np.ndarray
+    mass: np.ndarray
+    a: np.ndarray
+    kkt: np.ndarray
+    to_v: np.ndarray  # link rates -> free-base generalised velocity
+    x: np.ndarray
+    relabel: np.ndarray  # free-base joint rates -> relabelled link rates
+
+    @property
+    def r(self) -> np.ndarray:
+        return np.asarray(self.relabel @ self.x[_BASE : self.a.shape[1]])
+
+
+def _rate_system(biped: Biped, theta: np.ndarray, lock_knee: str) -> _RateSystem:
     q, _ = _free_base_state(biped, theta, np.zeros(N_LINKS))
     mass, a = _mass_and_constraints(biped, q, lock_knee)
-    n = a.shape[1]
+    n, k = a.shape[1], a.shape[0]
+    kkt = _kkt_matrix(mass, a)
     to_v = np.zeros((n, N_LINKS))
     to_v[_BASE:] = biped.S_inv
-    rhs = np.vstack([mass @ to_v, np.zeros((a.shape[0], N_LINKS))])
-    v_plus = np.linalg.solve(_kkt_matrix(mass, a), rhs)[_BASE:n]
-    return np.asarray((biped.S @ v_plus)[::-1])
+    x = np.linalg.solve(kkt, np.vstack([mass @ to_v, np.zeros((k, N_LINKS))]))
+    return _RateSystem(q, mass, a, kkt, to_v, x, np.eye(N_LINKS)[::-1] @ biped.S)
 
 
 def _mass_derivatives(biped: Biped, q: np.ndarray) -> np.ndarray:
@@ -208,13 +229,10 @@ def _constraint_derivatives(biped: Biped, q: np.ndarray, n_rows: int) -> np.ndar
     angles ∂²p_toe/∂θ_i² = -r_i and the mixed derivatives vanish; with
     θ = S q + θ_off, ∂J[:, j]/∂q_m = -Σ_i r_i S_im S_ij.
     """
-    model, data = biped.impact_model, biped.impact_data
-    pin.framesForwardKinematics(model, data, q)
-    pts = [data.oMi[j].translation[[0, 2]] for j in range(2, N_LINKS + 2)]  # joint 1: the base
-    pts.append(data.oMf[biped.impact_toe_id].translation[[0, 2]])
-    r = np.diff(np.array(pts), axis=0)  # (4 links, 2)
+    r = biped.link_vectors(q[_BASE:])  # the base translation does not turn the links
     s = biped.S
-    out = np.zeros((model.nv, n_rows, model.nv))
+    nv = biped.impact_model.nv
+    out = np.zeros((nv, n_rows, nv))
     out[_BASE:, :2, _BASE:] = -np.einsum("ic,im,ij->mcj", r, s, s)
     return out
 
@@ -228,13 +246,9 @@ def rate_map_derivatives(
     ∂X = K⁻¹ (∂B - ∂K X), with ∂M from RNEA derivatives and ∂A from the
     toe's kinematics.
     """
-    q, _ = _free_base_state(biped, theta, np.zeros(N_LINKS))
-    mass, a = _mass_and_constraints(biped, q, lock_knee)
+    rs = _rate_system(biped, theta, lock_knee)
+    q, a, kkt, to_v, x = rs.q, rs.a, rs.kkt, rs.to_v, rs.x
     n, k = a.shape[1], a.shape[0]
-    kkt = _kkt_matrix(mass, a)
-    to_v = np.zeros((n, N_LINKS))
-    to_v[_BASE:] = biped.S_inv
-    x = np.linalg.solve(kkt, np.vstack([mass @ to_v, np.zeros((k, N_LINKS))]))
     d_mass = _mass_derivatives(biped, q)
     d_a = _constraint_derivatives(biped, q, k)
     rhs = np.empty((N_LINKS, n + k, N_LINKS))
@@ -244,10 +258,8 @@ def rate_map_derivatives(
         d_kkt[n:, n:] = 0.0
         rhs[j] = np.vstack([d_mass[m] @ to_v, np.zeros((k, N_LINKS))]) - d_kkt @ x
     dx = np.linalg.solve(kkt[None], rhs)  # ∂X/∂q_j
-    relabel = np.eye(N_LINKS)[::-1] @ biped.S
-    r = relabel @ x[_BASE:n]
-    d_r_dq = np.einsum("ab,jbc->jac", relabel, dx[:, _BASE:n])
-    return r, np.einsum("jac,ji->iac", d_r_dq, biped.S_inv)
+    d_r_dq = np.einsum("ab,jbc->jac", rs.relabel, dx[:, _BASE:n])
+    return rs.r, np.einsum("jac,ji->iac", d_r_dq, biped.S_inv)
 
 
 def rate_map_second_derivatives(

@@ -215,7 +215,18 @@ class Biped:
 
     def points(self, theta: np.ndarray) -> np.ndarray:
         """Ankle, knee, hip, knee, toe positions (5 x 2, x and z) [m]."""
-        pin.framesForwardKinematics(self.model, self.data, self.to_joint(theta))
+        return self._points_at(self.to_joint(theta))
+
+    def link_vectors(self, q: np.ndarray) -> np.ndarray:
+        """r_i = p_{i+1} - p_i (4 x 2, x and z) at joint coordinates q [m].
+
+        Each turns with its own absolute angle alone: ∂r_i/∂θ_i = (r_iz, -r_ix) and
+        ∂²r_i/∂θ_i² = -r_i, the curvature terms of the toe constraints.
+        """
+        return np.diff(self._points_at(q), axis=0)
+
+    def _points_at(self, q: np.ndarray) -> np.ndarray:
+        pin.framesForwardKinematics(self.model, self.data, q)
         pts = [self.data.oMi[j].translation[[0, 2]] for j in range(1, N_LINKS + 1)]
         pts.append(self.data.oMf[self.toe_id].translation[[0, 2]])
         return np.array(pts)

@@ -305,11 +305,7 @@ class GaitProblem:
         Each link vector r_i = p_{i+1} - p_i turns with θ_i alone, so
         ∂²p/∂θ_i∂θ_j = 0 for i != j and ∂²p/∂θ_i² = -r_i.
         """
-        model, data = self.biped.model, self.biped.data
-        pin.framesForwardKinematics(model, data, q)
-        pts = [data.oMi[j].translation[[0, 2]] for j in range(1, N_LINKS + 1)]
-        pts.append(data.oMf[self.biped.toe_id].translation[[0, 2]])
-        return -np.diff(np.array(pts), axis=0).T
+        return -self.biped.link_vectors(q).T
 
     def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Σ_r v_r ∇² equality_r(x).

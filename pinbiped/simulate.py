@@ -53,7 +53,7 @@ def _replay(problem: GaitProblem, x: np.ndarray) -> tuple[Any, np.ndarray]:
     biped, opt = problem.biped, problem.options
     model, data = biped.model, biped.data
 
-    def torque(t: float) -> np.ndarray:
+    def torque(t: float, *_: np.ndarray) -> np.ndarray:  # feed-forward: time alone
         q, v, a = (problem.joint_trajectory(np.array([t]), x, d)[0] for d in range(3))
         return np.asarray(pin.rnea(model, data, q, v, a))
 

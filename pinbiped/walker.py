@@ -27,9 +27,11 @@ __all__ = ["Step", "Walker", "return_map", "swing_dynamics"]
 
 
 def swing_dynamics(
-    biped: Biped, torque: Callable[[float], np.ndarray], locked: tuple[int, ...] = ()
+    biped: Biped,
+    torque: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    locked: tuple[int, ...] = (),
 ) -> Callable[[float, np.ndarray], np.ndarray]:
-    """Right-hand side d/dt (q, q') for joint torques ``torque(t)`` [N m] (Pinocchio's sign).
+    """Right-hand side d/dt (q, q') for joint torques ``torque(t, q, q')`` [N m] (Pinocchio's sign).
 
     Joints in ``locked`` are rigid: their rates and accelerations stay zero.
     """
@@ -38,7 +40,7 @@ def swing_dynamics(
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         q, v = y[:N_LINKS], y[N_LINKS:]
-        tau = torque(t)
+        tau = torque(t, q, v)
         if not locked:
             acc = pin.aba(model, data, q, v, tau)
         else:
@@ -106,11 +108,10 @@ class Walker:
         leg = sum(link.length for link in biped.links[:2])
         self.hip_min = 0.5 * leg if hip_min is None else hip_min
         self.rtol, self.atol = rtol, atol
+        self._rhs = swing_dynamics(biped, controller, self.locked)
 
     def _acceleration(self, t: float, y: np.ndarray) -> np.ndarray:
-        q, v = y[:N_LINKS], y[N_LINKS:]
-        tau = self.controller(t, q, v)
-        return swing_dynamics(self.biped, lambda _: tau, self.locked)(t, y)
+        return self._rhs(t, y)
 
     def _events(self) -> list[Callable[[float, np.ndarray], float]]:
         model, data, biped = self.biped.model, self.biped.data, self.biped
