@@ -196,6 +196,11 @@ class GaitProblem:
         self._curvature: tuple[np.ndarray, np.ndarray] | None = None
         self._cache: _Evaluation | None = None
 
+    def forget(self) -> None:
+        """Drop the cached evaluations, so that a solve does not depend on the last one."""
+        self._cache_key = self._rate_key = None
+        self._rate_value = self._curvature = self._cache = None
+
     # -- parameterisation ---------------------------------------------------------
 
     def _index(self, knot: int, deriv: int, angle: int) -> int:

@@ -4,9 +4,12 @@ Exact derivatives throughout: the objective's gradient by the chain rule
 through ``pin.computeRNEADerivatives`` and the Hermite basis, with a
 Gauss-Newton Hessian; exact Jacobians and Hessians of the toe constraints;
 the impact constraint θ'(0) = R(θ(T)) θ'(T) with R and ∂R/∂θ exact from the
-differentiated KKT system (∂²R/∂θ² by differences of the exact ∂R). Knee
-flexion is a ``LinearConstraint``; the foot exchange of the angles and knee
-locks are eliminated from x. The command line is :mod:`pinbiped.optimize`.
+differentiated KKT system (∂²R/∂θ² by differences of the exact ∂R). The
+foot exchange of the angles and knee locks are eliminated from x; every
+constraint left, the linear knee-flexion rows included, is one
+``NonlinearConstraint`` (:mod:`pinbiped.active_set`). An interior-point run
+hands over to an equality-constrained polish on its active set once that is
+clear. The command line is :mod:`pinbiped.optimize`.
 """
 
 from __future__ import annotations
@@ -18,8 +21,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import LinearConstraint, NonlinearConstraint, OptimizeResult, minimize
+from scipy.optimize import NonlinearConstraint, OptimizeResult, minimize
 
+from .active_set import Constraints, check_active, guess_active
 from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
@@ -34,6 +38,12 @@ OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence, times max(1, J
 ACCEPT_OPTIMALITY = 1e-6  # largest optimality (times max(1, J)) a run may stop with
 BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
 _CONVERGED = 3  # trust-constr's status when the callback ends the run
+POLISH_BARRIER = 1e-8  # an interior-point run hands over to a polish below this barrier
+POLISH_ROUNDS = 8  # active-set changes (one row each) before a run is finished unpolished
+# Iterations of one polish: 2-23 on the right set over a variety of problems, up to
+# hundreds on a wrong one (it wanders off to where a missing row is violated).
+POLISH_ITERATIONS = 40
+POLISH_ROUNDING = 8.0  # a polish may stop at this many sqrt(eps J) of optimality
 MAX_ITERATIONS = 3000
 # The runs of one solve, until one is accepted: (start again from x0, eigenvalue floor of
 # the whitening, iteration budget, (initial barrier parameter, initial trust radius)).
@@ -79,38 +89,43 @@ class _Scaled:
     slowly on such a problem unless it is preconditioned this way.
     """
 
-    def __init__(self, problem: _Problem, x0: np.ndarray, floor: float) -> None:
-        self.problem, self.x0 = problem, x0
+    def __init__(self, problem: _Problem, cons: Constraints, x0: np.ndarray, floor: float) -> None:
+        self.problem, self.cons, self.x0 = problem, cons, x0
         w, v = np.linalg.eigh(problem.gauss_newton_hessian(x0))
         self.P = v / np.sqrt(np.maximum(w, floor * w.max()))
 
     def x(self, y: np.ndarray) -> np.ndarray:
         return np.asarray(self.x0 + self.P @ y)
 
-    def constraints(self) -> list[NonlinearConstraint | LinearConstraint]:
-        pr, P = self.problem, self.P
-        out: list[NonlinearConstraint | LinearConstraint] = [
-            NonlinearConstraint(
-                lambda y: pr.equality(self.x(y)),
-                0.0,
-                0.0,
-                jac=lambda y: pr.equality_jacobian(self.x(y)) @ P,
-                hess=lambda y, v: P.T @ pr.equality_hessian(self.x(y), v) @ P,
-            ),
-        ]
-        if pr.options.clearance:
-            out.append(
-                NonlinearConstraint(
-                    lambda y: pr.clearance(self.x(y)),
-                    0.0,
-                    np.inf,
-                    jac=lambda y: pr.clearance_jacobian(self.x(y)) @ P,
-                    hess=lambda y, v: P.T @ pr.clearance_hessian(self.x(y), v) @ P,
-                )
-            )
-        for a, lower, upper in pr.linear_constraints():
-            out.append(LinearConstraint(a @ P, lower - a @ self.x0, upper - a @ self.x0))
-        return out
+    def constraint(self, active: np.ndarray | None = None) -> NonlinearConstraint:
+        """All constraints as one object: h = 0, then g >= 0 (or g_active = 0).
+
+        One object rather than one per kind (and a ``LinearConstraint`` for
+        the knee rows, which trust-constr treats as a constant Jacobian just
+        the same): fewer Python layers in every Hessian product, 10-15 %
+        less time per iteration on the benchmark.
+        """
+        c, P = self.cons, self.P
+        rows = slice(None) if active is None else active
+        n_g = c.n_ineq if active is None else len(active)
+
+        def fun(y: np.ndarray) -> np.ndarray:
+            x = self.x(y)
+            return np.concatenate([c.equality(x), c.inequality(x)[rows]])
+
+        def jac(y: np.ndarray) -> np.ndarray:
+            x = self.x(y)
+            return np.vstack([c.equality_jacobian(x), c.inequality_jacobian(x)[rows]]) @ P
+
+        def hess(y: np.ndarray, v: np.ndarray) -> np.ndarray:
+            w = np.zeros(c.n_ineq)
+            w[rows] = v[c.n_eq :]
+            return np.asarray(P.T @ c.hessian(self.x(y), v[: c.n_eq], w) @ P)
+
+        upper = np.full(n_g, np.inf if active is None else 0.0)
+        return NonlinearConstraint(
+            fun, 0.0, np.concatenate([np.zeros(c.n_eq), upper]), jac=jac, hess=hess
+        )
 
     def objective(self, y: np.ndarray) -> float:
         return self.problem.objective(self.x(y))
@@ -122,6 +137,11 @@ class _Scaled:
         return np.asarray(self.P.T @ self.problem.gauss_newton_hessian(self.x(y)) @ self.P)
 
 
+def _optimality_tol(fun: float) -> float:
+    """The optimality a run must reach: relative for large J."""
+    return OPTIMALITY_TOL * max(1.0, abs(fun))
+
+
 def _converged(intermediate_result: OptimizeResult) -> bool:
     """trust-constr callback: stop at a KKT point of the problem itself.
 
@@ -131,30 +151,64 @@ def _converged(intermediate_result: OptimizeResult) -> bool:
     """
     r = intermediate_result
     return bool(
-        r.optimality < OPTIMALITY_TOL * max(1.0, abs(r.fun))  # relative for large J
+        r.optimality < _optimality_tol(r.fun)
         and r.constr_violation < 1e-2 * CONSTRAINT_TOL
         and r.get("barrier_parameter", 0.0) < BARRIER_TOL  # absent without inequalities
     )
 
 
+def _polish_converged(intermediate_result: OptimizeResult) -> bool:
+    """trust-constr callback of a polish: as :func:`_converged`, within J's rounding.
+
+    In the whitened variables J is ~ J* + |y - y*|² / 2, so an optimality
+    below sqrt(eps J) is beyond what J's rounding can resolve.
+    """
+    r = intermediate_result
+    floor = POLISH_ROUNDING * np.sqrt(np.finfo(float).eps * abs(r.fun))
+    return bool(
+        r.optimality < max(_optimality_tol(r.fun), floor)
+        and r.constr_violation < 1e-2 * CONSTRAINT_TOL
+    )
+
+
+class _BarrierStop:
+    """trust-constr callback of an interior-point run that may hand over to a polish."""
+
+    def __init__(self, polish: bool) -> None:
+        self.polish, self.ready = polish, False
+
+    def __call__(self, intermediate_result: OptimizeResult) -> bool:
+        mu = intermediate_result.get("barrier_parameter")  # absent without inequalities
+        if self.polish and mu is not None and mu < POLISH_BARRIER:
+            self.ready = True  # the barrier subproblem at μ >= POLISH_BARRIER has converged
+            return True
+        return _converged(intermediate_result)
+
+
 def _trust_constr(
-    problem: _Problem, x0: np.ndarray, floor: float, maxiter: int, start: tuple[float, float]
+    scaled: _Scaled,
+    maxiter: int,
+    start: tuple[float, float],
+    active: np.ndarray | None = None,
+    polish: bool = False,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
-    ``start``: the initial barrier parameter and trust radius.
+    ``start``: the initial barrier parameter and trust radius. ``active``:
+    solve with these inequalities as equalities and the others left out (a
+    polish). ``polish``: stop once the active set is clear (``res.ready``).
     """
-    scaled = _Scaled(problem, x0, floor)
+    stop = _BarrierStop(polish) if active is None else _polish_converged
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" chatter
         res = minimize(
             scaled.objective,
-            np.zeros(problem.n_x),
+            np.zeros(scaled.problem.n_x),
             jac=scaled.gradient,
             hess=scaled.hessian,
             method="trust-constr",
-            constraints=scaled.constraints(),
-            callback=_converged,
+            constraints=[scaled.constraint(active)],
+            callback=stop,
             options={
                 "gtol": 1e-12,
                 "xtol": 1e-12,
@@ -165,6 +219,8 @@ def _trust_constr(
             },
         )
     res.x = scaled.x(np.asarray(res.x))
+    res.ready = isinstance(stop, _BarrierStop) and stop.ready
+    res.constr_violation = scaled.cons.violation(res.x)
     return res
 
 
@@ -174,6 +230,31 @@ def _accepted(res: Any) -> bool:
         and res.constr_violation <= CONSTRAINT_TOL
         and res.optimality <= ACCEPT_OPTIMALITY * max(1.0, abs(res.fun))
     )
+
+
+def _polished(nlp: _Problem, cons: Constraints, res: Any, maxiter: int) -> tuple[Any, int]:
+    """The KKT point on the active set of an interior-point run stopped at ``res.ready``.
+
+    Returns the polish run (None if its active set could not be confirmed in
+    ``POLISH_ROUNDS``) and the iterations it took.
+    """
+    active = guess_active(cons.inequality(res.x), res.v[0][cons.n_eq :])
+    x, iterations = res.x, 0
+    for _ in range(POLISH_ROUNDS):
+        if iterations >= maxiter or cons.n_eq + len(active) > nlp.n_x:
+            break  # out of budget, or more equalities than unknowns: not a KKT point's set
+        budget = min(POLISH_ITERATIONS, maxiter - iterations)
+        run = _trust_constr(_Scaled(nlp, cons, x, 1e-8), budget, (1.0, 1.0), active)
+        iterations += int(run.nit)
+        sign_tol = ACCEPT_OPTIMALITY * max(1.0, abs(run.fun))
+        multipliers = run.v[0][cons.n_eq :]
+        active, right = check_active(
+            active, cons.inequality(run.x), multipliers, 1e-2 * CONSTRAINT_TOL, sign_tol
+        )
+        if right and _accepted(run):
+            run.active = active
+            return run, iterations
+    return None, iterations
 
 
 def solve_problem(
@@ -186,9 +267,14 @@ def solve_problem(
     the largest, then 1e-2), the first with a small initial barrier and a
     large trust radius (fastest where it works), the others with
     trust-constr's default start, which the hard cases need (uniform rods at
-    T >= 0.65 s, human-scale models). Iterations and seconds are
-    the totals of all runs. The work objectives start from the torque optimum
-    (whose solve is not counted) unless ``x0`` is given.
+    T >= 0.65 s, human-scale models). Each interior-point run stops once its
+    barrier is below ``POLISH_BARRIER`` and hands over to an equality-
+    constrained run on the active set (:mod:`pinbiped.active_set`), which
+    converges in a few iterations to the KKT point without the barrier's
+    bias; if that set is not confirmed the run is repeated to the end.
+    Iterations and seconds are the totals of all runs. The work objectives
+    start from the torque optimum (whose solve is not counted) unless ``x0``
+    is given.
     """
     if problem.options.objective != "torque" and x0 is None:
         # The work objectives are flat along torque-free motions and non-smooth where a
@@ -207,13 +293,27 @@ def solve_problem(
     if len(x0) == problem.n_x and nlp.n_x == problem.n_x + 1:
         x0 = np.append(x0, 0.0)  # a fixed-period start for a free period: σ = ln(T / T0) = 0
     start = time.perf_counter()
-    iterations, here = 0, x0
+    problem.forget()  # the same solve, the same path
+    cons = Constraints(nlp, x0, opt.clearance)
+    iterations, here, active = 0, x0, None
     for restart, floor, budget, begin in RUNS:
         left = maxiter - iterations
         if left <= 0:
             break
-        res = _trust_constr(nlp, x0 if restart else here, floor, min(left, budget), begin)
+        scaled = _Scaled(nlp, cons, x0 if restart else here, floor)
+        res = _trust_constr(scaled, min(left, budget), begin, polish=True)
         iterations += int(res.nit)
+        if res.ready:
+            polish, spent = _polished(nlp, cons, res, maxiter - iterations)
+            iterations += spent
+            if polish is not None:
+                res, active = polish, polish.active
+                break
+            left = maxiter - iterations
+            if left <= 0:
+                break
+            res = _trust_constr(scaled, min(left, budget), begin)  # to the end, unpolished
+            iterations += int(res.nit)
         here = np.asarray(res.x)
         if _accepted(res):
             break
@@ -227,6 +327,13 @@ def solve_problem(
             f"optimality < {OPTIMALITY_TOL:g} max(1, J), constraint violation < "
             f"{1e-2 * CONSTRAINT_TOL:g} and barrier parameter < {BARRIER_TOL:g}"
         )
+        if active is not None:
+            message = (
+                f"optimality < max({OPTIMALITY_TOL:g} max(1, J), "
+                f"{POLISH_ROUNDING:g} sqrt(eps J)) and constraint violation < "
+                f"{1e-2 * CONSTRAINT_TOL:g} on the active set ({len(active)} of "
+                f"{cons.n_ineq} inequalities, confirmed: multipliers' signs, the rest feasible)"
+            )
     if not _accepted(res):
         message = f"{message}; {_advice(problem.options, res, iterations, maxiter)}"
     info = SolverInfo(

@@ -1,0 +1,141 @@
+"""The solver's active-set polish: the same optimum as the interior-point run, a KKT point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pinbiped import Biped, GaitOptions, GaitProblem, active_set, solve_problem, solver
+from pinbiped.active_set import Constraints, check_active, guess_active
+
+
+def _kkt_residual(problem: GaitProblem, x: np.ndarray) -> tuple[float, float, float]:
+    """Independent KKT check: ∇J = Jh' λ + Jg_A' μ by least squares, on g's near-zero rows.
+
+    Returns the residual relative to |∇J|, the most negative μ (g >= 0 needs
+    μ >= 0) relative to max |μ|, and the most violated inactive row.
+    """
+    cons = Constraints(problem, x, problem.options.clearance)
+    g = cons.inequality(x)
+    active = np.flatnonzero(g < 1e-9)
+    a = np.vstack([cons.equality_jacobian(x), cons.inequality_jacobian(x)[active]])
+    grad = problem.gradient(x)
+    lam, *_ = np.linalg.lstsq(a.T, grad, rcond=None)
+    mu = lam[cons.n_eq :]
+    residual = float(np.linalg.norm(a.T @ lam - grad) / np.linalg.norm(grad))
+    worst_sign = float(min(0.0, mu.min(initial=0.0)) / max(1e-300, np.abs(mu).max(initial=1.0)))
+    return residual, worst_sign, float(-g.min())
+
+
+def _problem(request: pytest.FixtureRequest, case: tuple[str, float, str]) -> GaitProblem:
+    """(model fixture, period [s], lock_knee) as a problem."""
+    model, period, lock = case
+    return GaitProblem(request.getfixturevalue(model), GaitOptions(period=period, lock_knee=lock))
+
+
+CASES = [("biped", 0.5, "none"), ("biped", 0.8, "stance"), ("rod_biped", 0.6, "none")]
+
+
+@pytest.mark.parametrize("case", CASES)  # 0, 1 and 7 rows active
+def test_polish_is_the_interior_point_optimum_and_kkt(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch, case: tuple[str, float, str]
+) -> None:
+    problem = _problem(request, case)
+    polished = solve_problem(problem)
+    assert polished.info.success and "active set" in polished.info.message
+    residual, worst_sign, violated = _kkt_residual(problem, polished.x)
+    assert residual < 1e-6 and worst_sign > -1e-9 and violated <= 1e-8
+    monkeypatch.setattr(solver, "POLISH_ROUNDS", 0)  # every run goes on to μ < BARRIER_TOL
+    barrier = solve_problem(problem)
+    assert barrier.info.success and "barrier parameter" in barrier.info.message
+    assert abs(polished.J - barrier.J) <= 1e-6 * barrier.J
+    assert polished.J <= barrier.J * (1 + 1e-9)  # the barrier's bias is upward
+    assert polished.info.iterations < barrier.info.iterations
+
+
+@pytest.mark.parametrize("ratio", [0.0, 1e12])  # nothing guessed active; everything
+@pytest.mark.parametrize("case", CASES[1:])
+def test_a_wrong_active_set_guess_is_corrected_or_abandoned(
+    request: pytest.FixtureRequest,
+    monkeypatch: pytest.MonkeyPatch,
+    case: tuple[str, float, str],
+    ratio: float,
+) -> None:
+    problem = _problem(request, case)
+    right = solve_problem(problem)
+    monkeypatch.setattr(active_set, "ACTIVE_RATIO", ratio)
+    wrong = solve_problem(problem)
+    assert wrong.info.success and wrong.info.constraint_violation <= 1e-8
+    assert abs(wrong.J - right.J) <= 1e-6 * right.J
+
+
+def test_repeat_solves_are_identical(biped: Biped) -> None:
+    problem = GaitProblem(biped, GaitOptions(period=0.8, lock_knee="stance"))
+    first, second = solve_problem(problem), solve_problem(problem)
+    assert first.info.iterations == second.info.iterations
+    np.testing.assert_array_equal(first.x, second.x)
+
+
+def test_guess_active_compares_slack_with_multiplier() -> None:
+    slack = np.array([1e-9, 1e-3, 0.5, 1e-7])
+    multipliers = np.array([-1.0, -1e-3, -2.0, 0.0])
+    np.testing.assert_array_equal(guess_active(slack, multipliers), [0])
+
+
+def test_check_active_changes_one_row_joining_before_leaving() -> None:
+    slack = np.array([0.0, -1e-6, 0.3, 0.0, -1e-4, 0.0])
+    active = np.array([0, 3, 5])
+    multipliers = np.array([-1.0, 2.0, 3.0])  # rows 3 and 5 pull inward, 5 the harder
+    joined, right = check_active(active, slack, multipliers, 1e-10, 1e-6)
+    np.testing.assert_array_equal(joined, [0, 3, 4, 5])  # the most violated of 1 and 4
+    assert not right
+    slack[[1, 4]] = 1e-3  # nothing violated: now the row pulling hardest leaves
+    left, right = check_active(active, slack, multipliers, 1e-10, 1e-6)
+    np.testing.assert_array_equal(left, [0, 3])
+    assert not right
+    kept, right = check_active(active, slack, np.array([-1.0, -1e-7, 1e-7]), 1e-10, 1e-6)
+    np.testing.assert_array_equal(kept, active)
+    assert right
+
+
+class _Toy:
+    """Two variables, one equality x0² + x1² = 1, clearance x1 >= 0, rows on x."""
+
+    n_x = 2
+
+    def equality(self, x: np.ndarray) -> np.ndarray:
+        return np.array([x @ x - 1.0])
+
+    def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        return 2.0 * x[None, :]
+
+    def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return 2.0 * v[0] * np.eye(2)
+
+    def clearance(self, x: np.ndarray) -> np.ndarray:
+        return x[1:]
+
+    def clearance_jacobian(self, x: np.ndarray) -> np.ndarray:
+        return np.array([[0.0, 1.0]])
+
+    def clearance_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.zeros((2, 2))
+
+    def linear_constraints(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        # x0 - x1 <= 0.5 and -1 <= x0 + x1 (no upper), x0 = 0.2
+        a = np.array([[1.0, -1.0], [1.0, 1.0], [1.0, 0.0]])
+        return [(a, np.array([-np.inf, -1.0, 0.2]), np.array([0.5, np.inf, 0.2]))]
+
+
+def test_constraints_state_each_bound_as_g_ge_0_and_equal_bounds_as_h() -> None:
+    x = np.array([1.0, -0.25])
+    cons = Constraints(_Toy(), x, clearance=True)
+    assert (cons.n_eq, cons.n_ineq, cons.n_clearance) == (2, 3, 1)
+    np.testing.assert_allclose(cons.equality(x), [x @ x - 1.0, 0.8])
+    np.testing.assert_allclose(cons.inequality(x), [-0.25, 0.5 - 1.25, 0.75 + 1.0])
+    np.testing.assert_allclose(cons.inequality_jacobian(x), [[0, 1], [-1, 1], [1, 1]])
+    assert cons.violation(x) == pytest.approx(0.8)
+    hess = cons.hessian(x, np.array([3.0, 7.0]), np.zeros(3))
+    np.testing.assert_allclose(hess, 6.0 * np.eye(2))
+    off = Constraints(_Toy(), x, clearance=False)
+    assert (off.n_ineq, off.n_clearance) == (2, 0)
