@@ -14,11 +14,13 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["ACTIVE_RATIO", "Constraints", "check_active", "guess_active"]
+__all__ = ["ACTIVE_RATIO", "Constraints", "activity", "check_active", "guess_active"]
 
 # An inequality with slack s and multiplier λ is taken as active if s < ACTIVE_RATIO λ.
-# On the central path s λ = μ; at μ ~ 1e-8 the benchmark cases give s/λ <= 1.2e-4 for
-# the active rows and >= 5.9e-2 for the others.
+# On the central path s λ = μ; at μ < 1e-8 the benchmark cases from the default start
+# give s/λ <= 6.6e-4 on the rows active at the optimum and >= 5.7e-2 on the others.
+# From perturbed starts and on the rod model the ranges overlap (active rows up to
+# 0.16, inactive down to 2.4e-3): check_active corrects those guesses.
 ACTIVE_RATIO = 3e-3
 
 
@@ -102,15 +104,21 @@ def _stacked(
     return np.vstack(rows), np.concatenate(offs)
 
 
-def guess_active(slack: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
-    """Indices of the inequalities whose slack is small against their multiplier."""
-    return np.flatnonzero(slack < ACTIVE_RATIO * np.abs(multipliers))
+def activity(slack: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+    """s / |λ| of each inequality at an interior point: the smaller, the more surely active."""
+    return np.asarray(slack / np.maximum(np.abs(multipliers), np.finfo(float).tiny))
+
+
+def guess_active(ratio: np.ndarray) -> np.ndarray:
+    """Indices of the inequalities with :func:`activity` below ``ACTIVE_RATIO``."""
+    return np.flatnonzero(ratio < ACTIVE_RATIO)
 
 
 def check_active(
     active: np.ndarray,
     slack: np.ndarray,
     multipliers: np.ndarray,
+    ratio: np.ndarray,
     feasibility_tol: float,
     sign_tol: float,
 ) -> tuple[np.ndarray, bool]:
@@ -118,16 +126,21 @@ def check_active(
 
     ``multipliers``: those of the rows in ``active`` (trust-constr's sign: a
     row g_i = 0 that pushes the solution outward, as an active g_i >= 0
-    must, has v_i <= 0). One row changes per call, as in a primal active-set
-    method: the most violated inactive row joins if g_i < -``feasibility_tol``
-    (the neighbours of a missing clearance row are violated too, and are not
-    once it is active); only when none is violated, the row with the largest
-    v_i > ``sign_tol`` leaves (a missing row distorts the others' multipliers,
-    and so does a wrong one).
+    must, has v_i <= 0). ``ratio``: :func:`activity` at the interior point
+    the guess came from. One row changes per call, as in a primal active-set
+    method, and the interior point's evidence picks it: of the inactive rows
+    with g_i < -``feasibility_tol``, the one with the smallest ratio joins
+    (a missing clearance row leaves its neighbours violated too, the most
+    violated often being a neighbour); only when none is violated, of the
+    rows with v_i > ``sign_tol``, the one with the largest ratio leaves (a
+    wrong row distorts the others' multipliers, so the largest v_i may be a
+    right one).
     """
     inactive = np.setdiff1d(np.arange(len(slack)), active)
-    if len(inactive) and slack[inactive].min() < -feasibility_tol:
-        return np.union1d(active, inactive[np.argmin(slack[inactive])]), False
-    if len(active) and multipliers.max() > sign_tol:
-        return np.delete(active, np.argmax(multipliers)), False
+    violated = inactive[slack[inactive] < -feasibility_tol]
+    if len(violated):
+        return np.union1d(active, violated[np.argmin(ratio[violated])]), False
+    wrong = np.flatnonzero(multipliers > sign_tol)
+    if len(wrong):
+        return np.delete(active, wrong[np.argmax(ratio[active[wrong]])]), False
     return active, True

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import NonlinearConstraint, OptimizeResult, minimize
 
-from .active_set import Constraints, check_active, guess_active
+from .active_set import Constraints, activity, check_active, guess_active
 from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
@@ -39,7 +39,7 @@ ACCEPT_OPTIMALITY = 1e-6  # largest optimality (times max(1, J)) a run may stop 
 BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
 _CONVERGED = 3  # trust-constr's status when the callback ends the run
 POLISH_BARRIER = 1e-8  # an interior-point run hands over to a polish below this barrier
-POLISH_ROUNDS = 8  # active-set changes (one row each) before a run is finished unpolished
+POLISH_ROUNDS = 8  # polish runs (each changes one row, or goes on) before finishing unpolished
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
 POLISH_ITERATIONS = 40
@@ -180,7 +180,7 @@ class _BarrierStop:
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
         mu = intermediate_result.get("barrier_parameter")  # absent without inequalities
         if self.polish and mu is not None and mu < POLISH_BARRIER:
-            self.ready = True  # the barrier subproblem at μ >= POLISH_BARRIER has converged
+            self.ready = True  # trust-constr left the last subproblem with μ >= POLISH_BARRIER
             return True
         return _converged(intermediate_result)
 
@@ -235,10 +235,13 @@ def _accepted(res: Any) -> bool:
 def _polished(nlp: _Problem, cons: Constraints, res: Any, maxiter: int) -> tuple[Any, int]:
     """The KKT point on the active set of an interior-point run stopped at ``res.ready``.
 
-    Returns the polish run (None if its active set could not be confirmed in
-    ``POLISH_ROUNDS``) and the iterations it took.
+    Each polish starts from the interior-point run's point, except after one
+    on the right set that ran out of iterations, which the next continues.
+    Returns the polish run (None if no run on a confirmed set was accepted in
+    ``POLISH_ROUNDS`` runs) and the iterations they took.
     """
-    active = guess_active(cons.inequality(res.x), res.v[0][cons.n_eq :])
+    ratio = activity(cons.inequality(res.x), res.v[0][cons.n_eq :])
+    active = guess_active(ratio)
     x, iterations = res.x, 0
     for _ in range(POLISH_ROUNDS):
         if iterations >= maxiter or cons.n_eq + len(active) > nlp.n_x:
@@ -249,11 +252,13 @@ def _polished(nlp: _Problem, cons: Constraints, res: Any, maxiter: int) -> tuple
         sign_tol = ACCEPT_OPTIMALITY * max(1.0, abs(run.fun))
         multipliers = run.v[0][cons.n_eq :]
         active, right = check_active(
-            active, cons.inequality(run.x), multipliers, 1e-2 * CONSTRAINT_TOL, sign_tol
+            active, cons.inequality(run.x), multipliers, ratio, 1e-2 * CONSTRAINT_TOL, sign_tol
         )
         if right and _accepted(run):
             run.active = active
             return run, iterations
+        if right:
+            x = run.x  # the right set, not finished: go on from there
     return None, iterations
 
 
@@ -262,7 +267,8 @@ def solve_problem(
 ) -> Solution:
     """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`).
 
-    Up to three trust-constr runs (``RUNS``), until one is accepted: all in
+    Up to three interior-point trust-constr runs (``RUNS``), until one is
+    accepted (each with its polishes, and a repeat if they fail): all in
     variables that whiten the Gauss-Newton Hessian (eigenvalue floor 1e-8 of
     the largest, then 1e-2), the first with a small initial barrier and a
     large trust radius (fastest where it works), the others with

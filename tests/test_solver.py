@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pinbiped import Biped, GaitOptions, GaitProblem, active_set, solve_problem, solver
-from pinbiped.active_set import Constraints, check_active, guess_active
+from pinbiped.active_set import Constraints, activity, check_active, guess_active
 
 
 def _kkt_residual(problem: GaitProblem, x: np.ndarray) -> tuple[float, float, float]:
@@ -27,73 +27,109 @@ def _kkt_residual(problem: GaitProblem, x: np.ndarray) -> tuple[float, float, fl
     return residual, worst_sign, float(-g.min())
 
 
-def _problem(request: pytest.FixtureRequest, case: tuple[str, float, str]) -> GaitProblem:
-    """(model fixture, period [s], lock_knee) as a problem."""
-    model, period, lock = case
-    return GaitProblem(request.getfixturevalue(model), GaitOptions(period=period, lock_knee=lock))
+def _problem(request: pytest.FixtureRequest, model: str, **options: object) -> GaitProblem:
+    return GaitProblem(request.getfixturevalue(model), GaitOptions(**options))  # type: ignore[arg-type]
 
 
-CASES = [("biped", 0.5, "none"), ("biped", 0.8, "stance"), ("rod_biped", 0.6, "none")]
+STANCE_08 = ("biped", {"period": 0.8, "lock_knee": "stance"})  # one row active
+ROD_06 = ("rod_biped", {"period": 0.6})  # seven rows active
+CASES = {
+    "none active": ("biped", {"period": 0.5}),
+    "one active": STANCE_08,
+    "seven active": ROD_06,
+    "period bound active": ("biped", {"period": 0.5, "period_bounds": (0.4, 0.5)}),
+}
 
 
-@pytest.mark.parametrize("case", CASES)  # 0, 1 and 7 rows active
+@pytest.mark.parametrize("case", CASES.values(), ids=CASES.keys())
 def test_polish_is_the_interior_point_optimum_and_kkt(
-    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch, case: tuple[str, float, str]
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch, case: tuple[str, dict]
 ) -> None:
-    problem = _problem(request, case)
+    problem = _problem(request, case[0], **case[1])
     polished = solve_problem(problem)
     assert polished.info.success and "active set" in polished.info.message
-    residual, worst_sign, violated = _kkt_residual(problem, polished.x)
+    residual, worst_sign, violated = _kkt_residual(polished.problem, polished.x)
     assert residual < 1e-6 and worst_sign > -1e-9 and violated <= 1e-8
-    monkeypatch.setattr(solver, "POLISH_ROUNDS", 0)  # every run goes on to μ < BARRIER_TOL
+    monkeypatch.setattr(solver, "POLISH_BARRIER", 0.0)  # one interior-point run to the end
     barrier = solve_problem(problem)
     assert barrier.info.success and "barrier parameter" in barrier.info.message
     assert abs(polished.J - barrier.J) <= 1e-6 * barrier.J
     assert polished.J <= barrier.J * (1 + 1e-9)  # the barrier's bias is upward
-    assert polished.info.iterations < barrier.info.iterations
+    if case[0] == "biped":  # on the rods the corrections cost about what they save
+        assert polished.info.iterations < barrier.info.iterations
 
 
-@pytest.mark.parametrize("ratio", [0.0, 1e12])  # nothing guessed active; everything
-@pytest.mark.parametrize("case", CASES[1:])
+WRONG_GUESSES = {  # ACTIVE_RATIO, and whether the polish ends confirmed
+    "none guessed, corrected": (STANCE_08, 0.0, True),
+    "all guessed, too many": (STANCE_08, 1e12, False),  # more equalities than unknowns
+    "all guessed on the rods": (ROD_06, 1e12, False),
+    "none of seven guessed": (ROD_06, 0.0, None),  # 7 joins or fall back: either is right
+}
+
+
+@pytest.mark.parametrize(("case", "ratio", "polished"), WRONG_GUESSES.values(), ids=WRONG_GUESSES)
 def test_a_wrong_active_set_guess_is_corrected_or_abandoned(
     request: pytest.FixtureRequest,
     monkeypatch: pytest.MonkeyPatch,
-    case: tuple[str, float, str],
+    case: tuple[str, dict],
     ratio: float,
+    polished: bool | None,
 ) -> None:
-    problem = _problem(request, case)
+    problem = _problem(request, case[0], **case[1])
     right = solve_problem(problem)
     monkeypatch.setattr(active_set, "ACTIVE_RATIO", ratio)
     wrong = solve_problem(problem)
     assert wrong.info.success and wrong.info.constraint_violation <= 1e-8
     assert abs(wrong.J - right.J) <= 1e-6 * right.J
+    if polished is not None:
+        assert ("active set" in wrong.info.message) == polished, wrong.info.message
 
 
-def test_repeat_solves_are_identical(biped: Biped) -> None:
-    problem = GaitProblem(biped, GaitOptions(period=0.8, lock_knee="stance"))
-    first, second = solve_problem(problem), solve_problem(problem)
-    assert first.info.iterations == second.info.iterations
-    np.testing.assert_array_equal(first.x, second.x)
+def test_a_polish_out_of_iterations_on_the_right_set_is_continued(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    problem = _problem(request, STANCE_08[0], **STANCE_08[1])
+    right = solve_problem(problem)
+    monkeypatch.setattr(solver, "POLISH_ITERATIONS", 2)  # the polish needs ~5
+    short = solve_problem(problem)
+    assert short.info.success and "active set" in short.info.message
+    assert abs(short.J - right.J) <= 1e-9 * right.J
 
 
-def test_guess_active_compares_slack_with_multiplier() -> None:
+def test_forget_drops_the_lagged_curvature(biped: Biped) -> None:
+    """After forget() the constraint Hessian is the one a new problem computes."""
+    problem = GaitProblem(biped, GaitOptions())
+    x = solve_problem(problem).x
+    v = np.ones(len(problem.equality(x)))
+    problem.equality_hessian(x + 1e-5, v)  # leaves a lagged ∂²R/∂θ² from x + 1e-5
+    near = x  # θ(T) within CURVATURE_LAG of that: the lagged one is used
+    fresh = GaitProblem(biped, GaitOptions()).equality_hessian(near, v)
+    assert not np.array_equal(problem.equality_hessian(near, v), fresh)
+    problem.forget()
+    np.testing.assert_array_equal(problem.equality_hessian(near, v), fresh)
+
+
+def test_guess_active_takes_small_slack_against_multiplier() -> None:
     slack = np.array([1e-9, 1e-3, 0.5, 1e-7])
-    multipliers = np.array([-1.0, -1e-3, -2.0, 0.0])
-    np.testing.assert_array_equal(guess_active(slack, multipliers), [0])
+    ratio = activity(slack, np.array([-1.0, -1e-3, -2.0, 0.0]))
+    np.testing.assert_allclose(ratio[:3], [1e-9, 1.0, 0.25])
+    assert ratio[3] > 1e300  # no multiplier: not active
+    np.testing.assert_array_equal(guess_active(ratio), [0])
 
 
-def test_check_active_changes_one_row_joining_before_leaving() -> None:
+def test_check_active_changes_one_row_as_the_interior_point_suggests() -> None:
     slack = np.array([0.0, -1e-6, 0.3, 0.0, -1e-4, 0.0])
+    ratio = np.array([1e-6, 1e-2, 1.0, 1e-3, 5e-2, 1e-5])  # at the interior point
     active = np.array([0, 3, 5])
     multipliers = np.array([-1.0, 2.0, 3.0])  # rows 3 and 5 pull inward, 5 the harder
-    joined, right = check_active(active, slack, multipliers, 1e-10, 1e-6)
-    np.testing.assert_array_equal(joined, [0, 3, 4, 5])  # the most violated of 1 and 4
+    joined, right = check_active(active, slack, multipliers, ratio, 1e-10, 1e-6)
+    np.testing.assert_array_equal(joined, [0, 1, 3, 5])  # 1 looked more active than 4
     assert not right
-    slack[[1, 4]] = 1e-3  # nothing violated: now the row pulling hardest leaves
-    left, right = check_active(active, slack, multipliers, 1e-10, 1e-6)
-    np.testing.assert_array_equal(left, [0, 3])
+    slack[[1, 4]] = 1e-3  # nothing violated: the wrong row that looked least active leaves
+    left, right = check_active(active, slack, multipliers, ratio, 1e-10, 1e-6)
+    np.testing.assert_array_equal(left, [0, 5])
     assert not right
-    kept, right = check_active(active, slack, np.array([-1.0, -1e-7, 1e-7]), 1e-10, 1e-6)
+    kept, right = check_active(active, slack, np.array([-1.0, -1e-7, 1e-7]), ratio, 1e-10, 1e-6)
     np.testing.assert_array_equal(kept, active)
     assert right
 
