@@ -1,17 +1,23 @@
 """Solver timings on the benchmark cases.
 
-Usage: ``python benchmarks/bench_solve.py [--runs N] [--baseline]``.
+Usage: ``python benchmarks/bench_solve.py [--runs N] [--baseline] [--profile]``.
 
 Prints, for T in {0.5, 0.6, 0.7, 0.8} s and knees free / stance knee locked,
 the median trust-constr wall time over N runs, iterations, J and constraint
 violation. ``--baseline`` also times trust-constr with scipy's defaults
 ('2-point' Jacobians, BFGS Hessians) on the same problem, for the ratio.
+``--profile`` solves the cases once more under cProfile and says where the
+time goes: in pinbiped's callbacks (objective, constraints and their
+derivatives) or in trust-constr itself.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import os
 import platform
+import pstats
 import statistics
 import time
 import warnings
@@ -45,15 +51,51 @@ def baseline(problem: GaitProblem, maxiter: int) -> tuple[float, int, float, flo
     return time.perf_counter() - start, res.nit, res.fun, res.constr_violation
 
 
+CALLBACKS = {"objective", "gradient", "hessian", "fun", "jac", "hess"}  # solver._Scaled's
+
+
+def profile(problems: list[GaitProblem]) -> None:
+    """One solve of each problem under cProfile: iterations, time per iteration, the split."""
+    profiler = cProfile.Profile()
+    profiler.enable()
+    sols = [solve_problem(p) for p in problems]
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    entries = stats.stats  # type: ignore[attr-defined]
+    total = sum(tottime for _, _, tottime, _, _ in entries.values())
+    callbacks = sum(
+        cumtime
+        for (path, _, name), (_, _, _, cumtime, _) in entries.items()
+        if path.endswith("solver.py") and name in CALLBACKS
+    )
+    its = sum(s.info.iterations for s in sols)
+    print(
+        f"\n# cProfile: {its} iterations in {total:.2f} s, {1e3 * total / its:.1f} ms each; "
+        f"{100 * callbacks / total:.0f} % in pinbiped's callbacks, the rest in trust-constr"
+    )
+    stats.sort_stats("cumulative").print_stats(15)
+
+
+def cpu() -> str:
+    """The processor's model name where Linux tells it, else the architecture."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
+    except OSError:
+        names = []
+    return names[0] if names else platform.machine()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--baseline", action="store_true")
     parser.add_argument("--baseline-maxiter", type=int, default=3000)
+    parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
     biped = Biped.from_urdf(shipped_urdf())
     print(
-        f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+        f"# {cpu()}, {len(os.sched_getaffinity(0))} cores, python {platform.python_version()}, "
         f"median of {args.runs} runs"
     )
     head = "| T [s] | knees | solver [s] | iterations | J | violation |"
@@ -61,20 +103,26 @@ def main() -> None:
         head += " baseline [s] | baseline its | baseline J | ratio |"
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    for period in (0.5, 0.6, 0.7, 0.8):
-        for lock in ("none", "stance"):
-            problem = GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
-            sols = [solve_problem(problem) for _ in range(args.runs)]
-            secs = statistics.median(s.info.seconds for s in sols)
-            s = sols[0]
-            row = (
-                f"| {period} | {lock} | {secs:.2f} | {s.info.iterations} | {s.J:.8f} | "
-                f"{s.info.constraint_violation:.1e} |"
-            )
-            if args.baseline:
-                bs, bit, bj, _ = baseline(problem, args.baseline_maxiter)
-                row += f" {bs:.1f} | {bit} | {bj:.6f} | {bs / secs:.0f} |"
-            print(row, flush=True)
+    problems = [
+        GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
+        for period in (0.5, 0.6, 0.7, 0.8)
+        for lock in ("none", "stance")
+    ]
+    for problem in problems:
+        period, lock = problem.options.period, problem.options.lock_knee
+        sols = [solve_problem(problem) for _ in range(args.runs)]
+        secs = statistics.median(s.info.seconds for s in sols)
+        s = sols[0]
+        row = (
+            f"| {period} | {lock} | {secs:.2f} | {s.info.iterations} | {s.J:.8f} | "
+            f"{s.info.constraint_violation:.1e} |"
+        )
+        if args.baseline:
+            bs, bit, bj, _ = baseline(problem, args.baseline_maxiter)
+            row += f" {bs:.1f} | {bit} | {bj:.6f} | {bs / secs:.0f} |"
+        print(row, flush=True)
+    if args.profile:
+        profile(problems)
 
 
 if __name__ == "__main__":
