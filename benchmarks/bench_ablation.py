@@ -16,9 +16,10 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
+from bench_solve import benchmark_problems  # this script's folder is on sys.path
 from scipy.optimize import BFGS
 
-from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem, solver
+from pinbiped import Biped, shipped_urdf, solve_problem, solver
 
 
 @contextlib.contextmanager
@@ -65,12 +66,7 @@ VARIANTS: dict[str, Callable[[], contextlib.AbstractContextManager[None]]] = {
 
 
 def main() -> None:
-    biped = Biped.from_urdf(shipped_urdf())
-    problems = [
-        GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
-        for period in (0.5, 0.6, 0.7, 0.8)
-        for lock in ("none", "stance")
-    ]
+    problems = benchmark_problems(Biped.from_urdf(shipped_urdf()))
     print("| variant | iterations per case | total | slowest [s] | max dJ/J | converged |")
     print("|---|---|---|---|---|---|")
     shipped: list[float] = []

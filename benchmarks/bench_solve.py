@@ -51,6 +51,15 @@ def baseline(problem: GaitProblem, maxiter: int) -> tuple[float, int, float, flo
     return time.perf_counter() - start, res.nit, res.fun, res.constr_violation
 
 
+def benchmark_problems(biped: Biped) -> list[GaitProblem]:
+    """T in {0.5, 0.6, 0.7, 0.8} s x {knees free, stance knee locked}, in that order."""
+    return [
+        GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
+        for period in (0.5, 0.6, 0.7, 0.8)
+        for lock in ("none", "stance")
+    ]
+
+
 CALLBACKS = {"objective", "gradient", "hessian", "fun", "jac", "hess"}  # solver._Scaled's
 
 
@@ -103,11 +112,7 @@ def main() -> None:
         head += " baseline [s] | baseline its | baseline J | ratio |"
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    problems = [
-        GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
-        for period in (0.5, 0.6, 0.7, 0.8)
-        for lock in ("none", "stance")
-    ]
+    problems = benchmark_problems(biped)
     for problem in problems:
         period, lock = problem.options.period, problem.options.lock_knee
         sols = [solve_problem(problem) for _ in range(args.runs)]

@@ -34,6 +34,7 @@ from .simulate import confirm_plan
 __all__ = ["CONSTRAINT_TOL", "MAX_ITERATIONS", "Solution", "solve", "solve_problem"]
 
 CONSTRAINT_TOL = 1e-8  # max constraint violation of a converged solution [m, rad/s]
+STOP_VIOLATION = 1e-2 * CONSTRAINT_TOL  # the violation a run stops at, with margin
 OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence, times max(1, J)
 ACCEPT_OPTIMALITY = 1e-6  # largest optimality (times max(1, J)) a run may stop with
 BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
@@ -142,6 +143,11 @@ def _optimality_tol(fun: float) -> float:
     return OPTIMALITY_TOL * max(1.0, abs(fun))
 
 
+def _accept_tol(fun: float) -> float:
+    """The largest optimality (and wrong-signed multiplier) an accepted run may have."""
+    return ACCEPT_OPTIMALITY * max(1.0, abs(fun))
+
+
 def _converged(intermediate_result: OptimizeResult) -> bool:
     """trust-constr callback: stop at a KKT point of the problem itself.
 
@@ -152,7 +158,7 @@ def _converged(intermediate_result: OptimizeResult) -> bool:
     r = intermediate_result
     return bool(
         r.optimality < _optimality_tol(r.fun)
-        and r.constr_violation < 1e-2 * CONSTRAINT_TOL
+        and r.constr_violation < STOP_VIOLATION
         and r.get("barrier_parameter", 0.0) < BARRIER_TOL  # absent without inequalities
     )
 
@@ -166,8 +172,7 @@ def _polish_converged(intermediate_result: OptimizeResult) -> bool:
     r = intermediate_result
     floor = POLISH_ROUNDING * np.sqrt(np.finfo(float).eps * abs(r.fun))
     return bool(
-        r.optimality < max(_optimality_tol(r.fun), floor)
-        and r.constr_violation < 1e-2 * CONSTRAINT_TOL
+        r.optimality < max(_optimality_tol(r.fun), floor) and r.constr_violation < STOP_VIOLATION
     )
 
 
@@ -228,7 +233,7 @@ def _accepted(res: Any) -> bool:
     return bool(
         res.status in (1, 2, _CONVERGED)
         and res.constr_violation <= CONSTRAINT_TOL
-        and res.optimality <= ACCEPT_OPTIMALITY * max(1.0, abs(res.fun))
+        and res.optimality <= _accept_tol(res.fun)
     )
 
 
@@ -242,23 +247,22 @@ def _polished(nlp: _Problem, cons: Constraints, res: Any, maxiter: int) -> tuple
     """
     ratio = activity(cons.inequality(res.x), res.v[0][cons.n_eq :])
     active = guess_active(ratio)
-    x, iterations = res.x, 0
+    scaled, iterations = _Scaled(nlp, cons, res.x, 1e-8), 0
     for _ in range(POLISH_ROUNDS):
         if iterations >= maxiter or cons.n_eq + len(active) > nlp.n_x:
             break  # out of budget, or more equalities than unknowns: not a KKT point's set
         budget = min(POLISH_ITERATIONS, maxiter - iterations)
-        run = _trust_constr(_Scaled(nlp, cons, x, 1e-8), budget, (1.0, 1.0), active)
+        run = _trust_constr(scaled, budget, (1.0, 1.0), active)
         iterations += int(run.nit)
-        sign_tol = ACCEPT_OPTIMALITY * max(1.0, abs(run.fun))
         multipliers = run.v[0][cons.n_eq :]
         active, right = check_active(
-            active, cons.inequality(run.x), multipliers, ratio, 1e-2 * CONSTRAINT_TOL, sign_tol
+            active, cons.inequality(run.x), multipliers, ratio, STOP_VIOLATION, _accept_tol(run.fun)
         )
         if right and _accepted(run):
             run.active = active
             return run, iterations
         if right:
-            x = run.x  # the right set, not finished: go on from there
+            scaled = _Scaled(nlp, cons, run.x, 1e-8)  # the right set, not finished: go on
     return None, iterations
 
 
@@ -331,13 +335,13 @@ def solve_problem(
     if res.status == _CONVERGED:
         message = (
             f"optimality < {OPTIMALITY_TOL:g} max(1, J), constraint violation < "
-            f"{1e-2 * CONSTRAINT_TOL:g} and barrier parameter < {BARRIER_TOL:g}"
+            f"{STOP_VIOLATION:g} and barrier parameter < {BARRIER_TOL:g}"
         )
         if active is not None:
             message = (
                 f"optimality < max({OPTIMALITY_TOL:g} max(1, J), "
                 f"{POLISH_ROUNDING:g} sqrt(eps J)) and constraint violation < "
-                f"{1e-2 * CONSTRAINT_TOL:g} on the active set ({len(active)} of "
+                f"{STOP_VIOLATION:g} on the active set ({len(active)} of "
                 f"{cons.n_ineq} inequalities, confirmed: multipliers' signs, the rest feasible)"
             )
     if not _accepted(res):
@@ -370,7 +374,7 @@ def _advice(options: GaitOptions, res: Any, iterations: int, maxiter: int) -> st
         why.append(f"stopped at the iteration limit ({maxiter})")
     if res.constr_violation > CONSTRAINT_TOL:
         why.append(f"constraint violation {res.constr_violation:.1e} > {CONSTRAINT_TOL:g}")
-    accept = ACCEPT_OPTIMALITY * max(1.0, abs(res.fun))
+    accept = _accept_tol(res.fun)
     if res.optimality > accept:
         why.append(f"optimality {res.optimality:.1e} > {accept:.1e}")
     tips = []
