@@ -1,13 +1,15 @@
 """What each ingredient of the solver buys, on the benchmark cases.
 
-Usage: ``python benchmarks/bench_ablation.py [--hard]`` (``--hard``: weights 1 1 1 0,
-the uniform rods at T = 0.65 s and the human model at T = 0.55 s, step 0.6 m instead).
+Usage: ``python benchmarks/bench_ablation.py [--hard] [--runs N]`` (``--hard``: weights
+1 1 1 0, the uniform rods at T = 0.65 s and the human model at T = 0.55 s, step 0.6 m
+instead).
 
 Solves T in {0.5, 0.6, 0.7, 0.8} s x {knees free, stance knee locked} as
 shipped, then with one ingredient switched off at a time (by patching the
 solver module's settings, so this measures exactly the shipped code path
 otherwise), and prints the iterations per case, their total, the slowest
-solve and the largest change of J against the shipped solve.
+solve's seconds (the range over N runs) and the largest change of J against
+the shipped solve.
 """
 
 from __future__ import annotations
@@ -92,20 +94,27 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hard", action="store_true", help="the cases off the benchmark")
-    hard = parser.parse_args().hard
+    parser.add_argument(
+        "--runs", type=int, default=3, help="runs per variant: the slowest case's time range (3)"
+    )
+    args = parser.parse_args()
+    hard, runs = args.hard, max(1, args.runs)
     problems = hard_problems() if hard else benchmark_problems(Biped.from_urdf(shipped_urdf()))
     print("| variant | iterations per case | total | slowest [s] | max dJ/J | converged |")
     print("|---|---|---|---|---|---|")
     shipped: list[float] = []
     for label, variant in VARIANTS.items():
+        slowest = []
         with variant():
-            sols = [solve_problem(p) for p in problems]
+            for _ in range(runs):
+                sols = [solve_problem(p) for p in problems]
+                slowest.append(max(s.info.seconds for s in sols))
         shipped = shipped or [s.J for s in sols]
         its = [s.info.iterations for s in sols]
         change = max(abs(s.J - j) / j for s, j in zip(sols, shipped, strict=True))
         print(
             f"| {label} | {', '.join(map(str, its))} | {sum(its)} | "
-            f"{max(s.info.seconds for s in sols):.2f} | {change:.0e} | "
+            f"{min(slowest):.2f}-{max(slowest):.2f} | {change:.0e} | "
             f"{sum(s.info.success for s in sols)}/{len(sols)} |",
             flush=True,
         )

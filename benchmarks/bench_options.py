@@ -8,8 +8,8 @@ time around each model (shipped Table 1 and uniform rods, a 5 kg hip mass,
 example-robot-data's human and Bolt with the trunk dropped or lumped):
 periods 0.4-1.3 s, step lengths 0.2-0.7 of the leg length, slopes ±10°,
 1-4 segments, weights with zeros, every knee lock, a free period, the three
-objectives. Prints one row per case and the iteration statistics; exits 1 if
-a case does not converge.
+objectives. Prints one row per case and the iteration statistics (overall,
+per model, per objective); exits 1 if a case does not converge.
 """
 
 from __future__ import annotations
@@ -98,6 +98,8 @@ def run(case: tuple[str, str, dict[str, Any]]) -> dict[str, Any]:
         return {"case": name, "error": str(exc)}
     return {
         "case": name,
+        "model": model,
+        "objective_name": fields.get("objective", "torque"),
         "J": sol.J,
         "objective": float(sol.problem.objective(sol.x)),
         "iterations": sol.info.iterations,
@@ -140,6 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         f"{np.percentile(its, 90):.0f}, max {its.max()} ({solved[int(its.argmax())]['case']}); "
         f"over 150: {int((its > 150).sum())} of {len(its)}; not converged: {failed or 'none'}"
     )
+    for key, what in (("model", "model"), ("objective_name", "objective")):
+        groups: dict[str, list[int]] = {}
+        for r in solved:
+            groups.setdefault(r[key], []).append(r["iterations"])
+        parts = [f"{k} {np.median(v):.0f} ({max(v)})" for k, v in groups.items()]
+        print(f"iterations per {what}, median (max): {', '.join(parts)}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

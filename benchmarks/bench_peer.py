@@ -590,7 +590,7 @@ def _knot_doc(knots: np.ndarray, period: float) -> dict[str, list[Any]]:
 def run_case(case: Case, biped: Biped, runs: int = 1) -> dict[str, Any]:
     """Both solvers on one case from pinbiped's default start: results and value checks.
 
-    Seconds are the median of ``runs`` solves each (the results of the first).
+    Seconds are the median and the range of ``runs`` solves each (the results of the first).
     """
     opt = case.options
     problem = GaitProblem(biped, opt)
@@ -633,6 +633,7 @@ def run_case(case: Case, biped: Biped, runs: int = 1) -> dict[str, Any]:
             "period": sol.problem.options.period,
             "iterations": sol.info.iterations,
             "seconds": statistics.median(s.info.seconds for s in sols),
+            "seconds_range": [min(s.info.seconds for s in sols), max(s.info.seconds for s in sols)],
             "success": bool(sol.info.success),
             "violation": sol.info.constraint_violation,
             "knots": _knot_doc(sol.problem.knots(sol.x), sol.problem.options.period),
@@ -642,6 +643,7 @@ def run_case(case: Case, biped: Biped, runs: int = 1) -> dict[str, Any]:
             "period": period,
             "iterations": int(stats["iter_count"]),
             "seconds": statistics.median(times),
+            "seconds_range": [min(times), max(times)],
             "function_seconds": sum(v for k, v in stats.items() if k.startswith("t_wall_nlp")),
             "setup_seconds": setup,
             "success": bool(stats["success"]),
@@ -655,6 +657,49 @@ def run_case(case: Case, biped: Biped, runs: int = 1) -> dict[str, Any]:
     }
 
 
+def _range(result: dict[str, Any]) -> str:
+    low, high = result["seconds_range"]
+    return f"{low:.3f}-{high:.3f}"
+
+
+def _spread(values: list[float]) -> str:
+    def fmt(v: float) -> str:
+        return f"{v:.1f}" if v < 10 else f"{v:.0f}"
+
+    return f"median {fmt(statistics.median(values))}, range {fmt(min(values))}-{fmt(max(values))}"
+
+
+def summary(rows: list[dict[str, Any]]) -> list[str]:
+    """The summary lines the README quotes: time, time per iteration, iterations, optima."""
+    p = [r["pinbiped"] for r in rows]
+    i = [r["ipopt"] for r in rows]
+    time = [a["seconds"] / b["seconds"] for a, b in zip(p, i, strict=True)]
+    per_iteration = [
+        (a["seconds"] / a["iterations"]) / (b["seconds"] / b["iterations"])
+        for a, b in zip(p, i, strict=True)
+    ]
+    its = [a["iterations"] / b["iterations"] for a, b in zip(p, i, strict=True)]
+    worst_time = max(range(len(rows)), key=lambda k: time[k])
+    worst_its = max(range(len(rows)), key=lambda k: its[k])
+    same = [abs(b["J"] - a["J"]) <= 1e-6 * a["J"] for a, b in zip(p, i, strict=True)]
+    lines = [
+        f"time pinbiped/IPOPT: {_spread(time)}, worst {rows[worst_time]['case']}",
+        f"time per iteration pinbiped/IPOPT: {_spread(per_iteration)}",
+        f"iterations pinbiped/IPOPT: {_spread(its)}, worst {rows[worst_its]['case']} "
+        f"({p[worst_its]['iterations']} against {i[worst_its]['iterations']})",
+        f"same J (relative 1e-6): {sum(same)} of {len(rows)}",
+    ]
+    for r, a, b, ok in zip(rows, p, i, same, strict=True):
+        if not ok:
+            lower = "IPOPT" if b["J"] < a["J"] else "pinbiped"
+            gap = 100 * abs(b["J"] - a["J"]) / max(a["J"], b["J"])
+            lines.append(
+                f"different local optima in {r['case']}: J {a['J']:.4g} pinbiped, "
+                f"{b['J']:.4g} IPOPT ({lower} lower by {gap:.1f} %)"
+            )
+    return lines
+
+
 def _fmt_ok(ok: bool) -> str:
     return "" if ok else " (failed)"
 
@@ -664,7 +709,9 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help=f"only {', '.join(QUICK)}")
     parser.add_argument("--cases", help="comma-separated case names (shell patterns allowed)")
     parser.add_argument("--json", help="write the rows (with IPOPT's knots) to this file")
-    parser.add_argument("--runs", type=int, default=1, help="solves per case, median time (1)")
+    parser.add_argument(
+        "--runs", type=int, default=3, help="solves per case: time range and median ratio (3)"
+    )
     args = parser.parse_args()
     cases = grid()
     if args.quick:
@@ -680,7 +727,7 @@ def main() -> int:
     print(
         f"# {cpu()}, {cores} cores, python {platform.python_version()}, casadi "
         f"{ca.__version__} (IPOPT, exact Hessian, tol 1e-8), pinbiped trust-constr; "
-        f"seconds: median of {max(1, args.runs)} solve(s)"
+        f"seconds: range of {max(1, args.runs)} solve(s), ratio of their medians"
     )
     bipeds = load_models({c.model for c in cases} | {"offset"})
     print("\n## Dynamics check: peer vs pin.rnea / pinbiped.impact.impact_kkt, 50 random states")
@@ -722,25 +769,12 @@ def main() -> int:
         print(
             f"| {r['case']}{free} | {p['J']:.7f}{_fmt_ok(p['success'])} | "
             f"{i['J']:.7f}{_fmt_ok(i['success'])} | {i['J'] - p['J']:+.1e} | "
-            f"{p['iterations']} | {i['iterations']} | {p['seconds']:.3f} | {i['seconds']:.3f} | "
+            f"{p['iterations']} | {i['iterations']} | {_range(p)} | {_range(i)} | "
             f"{p['seconds'] / i['seconds']:.2f} | {i['violation_in_pinbiped']:.1e} |"
         )
-    ratios = [r["pinbiped"]["seconds"] / r["ipopt"]["seconds"] for r in rows]
-    worst = max(range(len(rows)), key=lambda k: ratios[k])
-    print(
-        f"\ntime ratio pinbiped/IPOPT: median {statistics.median(ratios):.2f}, worst "
-        f"{ratios[worst]:.2f} ({rows[worst]['case']}), best {min(ratios):.2f}"
-    )
-    differ = [
-        r for r in rows if abs(r["ipopt"]["J"] - r["pinbiped"]["J"]) > 1e-6 * r["pinbiped"]["J"]
-    ]
-    for r in differ:
-        p, i = r["pinbiped"]["J"], r["ipopt"]["J"]
-        lower = "IPOPT" if i < p else "pinbiped"
-        print(
-            f"{r['case']}: different local optima, {lower} lower by {abs(i - p):.6g} "
-            f"({100 * abs(i - p) / max(i, p):.1f} %)"
-        )
+    print()
+    for line in summary(rows):
+        print(line)
     if args.json:
         doc = {"cpu": cpu(), "cores": cores, "ipopt_options": IPOPT_OPTIONS, "dynamics": dyn}
         doc["rows"] = rows

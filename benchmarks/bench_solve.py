@@ -1,11 +1,13 @@
 """Solver timings on the benchmark cases.
 
-Usage: ``python benchmarks/bench_solve.py [--runs N] [--baseline] [--profile]``.
+Usage: ``python benchmarks/bench_solve.py [--runs N] [--baseline [--baseline-runs M]]
+[--profile]``.
 
 Prints, for T in {0.5, 0.6, 0.7, 0.8} s and knees free / stance knee locked,
-the median trust-constr wall time over N runs, iterations, J and constraint
-violation. ``--baseline`` also times trust-constr with scipy's defaults
-('2-point' Jacobians, BFGS Hessians) on the same problem, for the ratio.
+J, iterations and the range of the trust-constr wall time over N runs.
+``--baseline`` also times trust-constr with scipy's defaults ('2-point'
+Jacobians, BFGS Hessians) on the same problem (range of M runs; the ratio of
+the medians).
 ``--profile`` solves the cases once more under cProfile and says where the
 time goes: in pinbiped's callbacks (objective, constraints and their
 derivatives) or in trust-constr itself.
@@ -105,6 +107,9 @@ def main() -> None:
         "--baseline-maxiter", type=int, default=3000, help="the baseline's iteration limit (3000)"
     )
     parser.add_argument(
+        "--baseline-runs", type=int, default=2, help="timed baseline runs per problem (2)"
+    )
+    parser.add_argument(
         "--profile",
         action="store_true",
         help="solve the cases once more under cProfile: time in the callbacks vs trust-constr",
@@ -136,11 +141,14 @@ def main() -> None:
         print("| T [s] | knees | baseline [s] | baseline iterations | baseline J | ratio |")
         print("|---|---|---|---|---|---|")
         for problem, secs in zip(problems, medians, strict=True):
-            bs, bit, bj, _ = baseline(problem, args.baseline_maxiter)
+            runs = [baseline(problem, args.baseline_maxiter) for _ in range(args.baseline_runs)]
+            times = [r[0] for r in runs]
+            _, bit, bj, _ = runs[0]
             its = f"{bit} (limit)" if bit >= args.baseline_maxiter else str(bit)
             print(
-                f"| {problem.options.period} | {knees[problem.options.lock_knee]} | {bs:.1f} | "
-                f"{its} | {bj:.6f} | {bs / secs:.0f} |",
+                f"| {problem.options.period} | {knees[problem.options.lock_knee]} | "
+                f"{min(times):.1f}-{max(times):.1f} | {its} | {bj:.6f} | "
+                f"{statistics.median(times) / secs:.0f} |",
                 flush=True,
             )
     if args.profile:

@@ -18,9 +18,11 @@ Three kinds of quotes are covered:
   counts: iterations are deterministic).
 
 * benchmark tables (with ``--tables``): a block between ``<!-- table: NAME -->``
-  and ``<!-- /table -->`` is the table (or summary line) that a script in
-  ``benchmarks/`` prints with the same header; every cell must agree as in an
-  output block, except the columns of seconds, which are not compared.
+  and ``<!-- /table -->`` is the table that a script in ``benchmarks/`` prints
+  with the same header, or its summary lines (from the one with the same
+  ``key:`` to the next blank line); every cell and line must agree as in an
+  output block, except the columns of seconds and the numbers of the summary
+  lines starting with ``time``, which are not compared.
 
 Times are not checked (they depend on the machine and its load): the docs quote
 them as measured, with the machine named.
@@ -44,6 +46,7 @@ import numpy as np
 from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
 from pinbiped.robots import robot_table
 from pinbiped.simulate import confirm_plan
+from pinbiped.solver import solve_best
 from pinbiped.urdf import biped_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,6 +124,29 @@ def work() -> dict[str, float]:
         out[f"{key}its"] = sol.info.iterations  # type: ignore[attr-defined]
     out["J0"] = _solve(biped)[1].J  # type: ignore[attr-defined]
     return out
+
+
+def restarts() -> dict[str, float]:
+    """Five starts (default + ``solve_best``'s 4 random ones) at T = 0.5, 0.6 s x free, stance."""
+    biped = _table1()
+    runs: list[tuple[float, float, float]] = []  # relative change, J, the default's J
+    converged = 0
+    for period in (0.5, 0.6):
+        for lock in ("none", "stance"):
+            problem = GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
+            _, report = solve_best(problem, str(shipped_urdf()), restarts=4)
+            converged += sum(ok for _, _, ok in report)
+            j0 = report[0][1]
+            runs += [((j - j0) / j0, j, j0) for _, j, _ in report[1:]]
+    runs.sort(key=lambda r: abs(r[0]))
+    worst = runs[-1]
+    return {
+        "converged": converged,
+        "agree": abs(runs[-2][0]),
+        "worst": worst[0],
+        "worst_J": worst[1],
+        "default_J": worst[2],
+    }
 
 
 def _lowest_toe(problem: GaitProblem, x: np.ndarray, samples: int = 2001) -> float:
@@ -367,7 +393,22 @@ _RODS = Quote(
     "J = {rJnone:.8f} with knees free ({ritsnone:d}\niterations), J = "
     "{rJstance:.8f} with the stance knee locked ({ritsstance:d} iterations)",
 )
-SOURCES += (Source("simplest", simplest, _simplest_quotes()),)
+SOURCES += (
+    Source("simplest", simplest, _simplest_quotes()),
+    Source(
+        "restarts",
+        restarts,
+        (
+            Quote(
+                "README.md",
+                "knees free and stance knee locked: all {converged:d} converge and agree\n"
+                "with the default start's J to {agree:.0e} relative or better, except one restart "
+                "at\nT = 0.6 s with the stance knee locked, which ends {worst:.1e} relative "
+                "higher\n(J = {worst_J:.8f} against {default_J:.8f}).",
+            ),
+        ),
+    ),
+)
 _DIP = Quote("README.md", "dips up to {dip_um:.0f} µm below it", rtol=0.05)
 SOURCES += (
     Source(
@@ -448,18 +489,29 @@ _SECONDS_HEADER = re.compile(r"\[s\]|^s |seconds|\bratio\b")  # time columns, no
 
 
 def _pick(output: str, first: str) -> str:
-    """The table of ``output`` whose header is ``first``, or the line starting as it does."""
+    """The table of ``output`` whose header is ``first``, or the summary lines from the one
+    starting as ``first`` does (``key:``) to the next blank line."""
     lines = output.splitlines()
-    if not first.startswith("|"):
+    if first.startswith("|"):
+        if first not in lines:
+            return ""
+        start = lines.index(first)
+        more = lambda line: line.startswith("|")  # noqa: E731
+    else:
         key = first.split(":")[0] + ":"
-        return next((ln for ln in lines if ln.startswith(key)), "")
-    if first not in lines:
-        return ""
-    start = lines.index(first)
+        start = next((k for k, line in enumerate(lines) if line.startswith(key)), len(lines))
+        more = lambda line: bool(line.strip()) and not line.startswith(("|", "#"))  # noqa: E731
     end = start
-    while end < len(lines) and lines[end].startswith("|"):
+    while end < len(lines) and more(lines[end]):
         end += 1
     return "\n".join(lines[start:end])
+
+
+def _summary_agrees(old: str, new: str) -> bool:
+    """Summary lines agree as output lines do; a ``time ...:`` line only in its words."""
+    if old.startswith("time ") and new.startswith("time "):
+        return re.sub(NUMBER, "#", old) == re.sub(NUMBER, "#", new)
+    return _lines_agree(old, new)
 
 
 def _cells_agree(header: str, old: str, new: str) -> bool:
@@ -493,7 +545,7 @@ def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
         f"{table.doc} [{table.name}]: doc {a!r}\n    now {b!r}"
         for a, b in zip(old_rows, new_rows, strict=False)
         if not (a == b or (a.startswith("|") and _cells_agree(old_rows[0], a, b)))
-        and not (not a.startswith("|") and _lines_agree(a, b))
+        and not (not a.startswith("|") and _summary_agrees(a, b))
     ]
     if len(old_rows) != len(new_rows):
         problems.append(f"{table.doc} [{table.name}]: {len(old_rows)} rows, {len(new_rows)} now")

@@ -260,3 +260,29 @@ def test_make_urdf_names_the_robot_after_its_file(tmp_path: Path, file: str, nam
     proc = _run("make_urdf", file, "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert f'<robot name="{name}">' in (tmp_path / file).read_text()
+
+
+@pytest.fixture
+def immutable_gait(tmp_path: Path, gait_file: Path):  # type: ignore[no-untyped-def]
+    """A previous run's ``out/gait.json`` that cannot be replaced (chattr +i; root only)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    old = out / "gait.json"
+    shutil.copy(gait_file, old)
+    if os.geteuid() != 0 or shutil.which("chattr") is None:
+        pytest.skip("chattr +i needs root")
+    if subprocess.run(["chattr", "+i", str(old)], capture_output=True).returncode != 0:
+        pytest.skip("this file system has no immutable attribute")
+    yield old
+    subprocess.run(["chattr", "-i", str(old)], check=False)
+
+
+def test_an_immutable_previous_gait_is_kept_and_named(immutable_gait: Path) -> None:
+    before = immutable_gait.read_bytes()
+    proc = _run("optimize", "--out", "out", "--quiet", cwd=immutable_gait.parents[1])
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip()
+    assert f"cannot write {immutable_gait.relative_to(immutable_gait.parents[1])}" in err, err
+    assert "Operation not permitted" in err and len(err.splitlines()) == 1, err
+    assert immutable_gait.read_bytes() == before
+    assert sorted(p.name for p in immutable_gait.parent.iterdir()) == ["gait.json"]

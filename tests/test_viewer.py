@@ -359,6 +359,37 @@ def test_ctrl_c_ends_the_server(gait_file: Path, tag: str) -> None:
     assert proc.returncode == 0 and "Traceback" not in err, err
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.parametrize("html", [False, True])
+def test_a_signal_while_the_server_starts(
+    gait_file: Path, tmp_path: Path, tag: str, sig: signal.Signals, html: bool
+) -> None:
+    """Signalled as soon as meshcat's server process exists (it has not printed its URL
+    yet): the viewer ends with status 0 (130 for an unfinished --html), one line at
+    most, its server ends with it and no page is left."""
+    page = tmp_path / "v.html"
+    proc = subprocess.Popen(
+        _cli(str(gait_file), *(["--html", str(page)] if html else [])),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not _servers(tag) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.002)
+        assert _servers(tag), "no meshcat server started"
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        _end(proc)
+    assert proc.returncode == (130 if html else 0), err
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err
+    assert not page.exists() and list(tmp_path.iterdir()) == []
+    assert _await_no_tagged(tag) == {}
+
+
 def test_open_calls_the_browser_in_process(
     gait_file: Path, tag: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
