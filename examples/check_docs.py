@@ -31,6 +31,7 @@ them as measured, with the machine named.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import subprocess
@@ -146,6 +147,19 @@ def restarts() -> dict[str, float]:
         "worst": worst[0],
         "worst_J": worst[1],
         "default_J": worst[2],
+    }
+
+
+def free_restarts() -> dict[str, float]:
+    """Table 1, period free in 0.3-1.2 s: the default start against ``--restarts 2``."""
+    problem = GaitProblem(_table1(), GaitOptions(period_bounds=(0.3, 1.2)))
+    default = solve_problem(problem)
+    best, _ = solve_best(problem, str(shipped_urdf()), restarts=2)
+    return {
+        "dJ": default.J,
+        "dT": default.problem.options.period,
+        "rJ": best.J,
+        "rT": best.problem.options.period,
     }
 
 
@@ -396,6 +410,17 @@ _RODS = Quote(
 SOURCES += (
     Source("simplest", simplest, _simplest_quotes()),
     Source(
+        "free-restarts",
+        free_restarts,
+        (
+            Quote(
+                "README.md",
+                "free in 0.3-1.2 s ends at\nJ = {dJ:.6f} (T = {dT:.4f} s), where `--restarts 2` "
+                "reaches J = {rJ:.6f}\n(T = {rT:.4f} s).",
+            ),
+        ),
+    ),
+    Source(
         "restarts",
         restarts,
         (
@@ -483,6 +508,7 @@ TABLES = (
     Table("ablation", "README.md", "python benchmarks/bench_ablation.py"),
     Table("ablation-hard", "README.md", "python benchmarks/bench_ablation.py --hard"),
     Table("peer", "README.md", "python benchmarks/bench_peer.py"),
+    Table("peer-summary", "README.md", "python benchmarks/bench_peer.py"),
     Table("options", "README.md", "python benchmarks/bench_options.py"),
 )
 _SECONDS_HEADER = re.compile(r"\[s\]|^s |seconds|\bratio\b")  # time columns, not compared
@@ -525,6 +551,14 @@ def _cells_agree(header: str, old: str, new: str) -> bool:
     )
 
 
+@functools.cache
+def _benchmark_output(command: str) -> str:
+    """What ``command`` prints (run once per check, however many blocks quote it)."""
+    argv = command.split()
+    argv[0] = sys.executable
+    return subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=7200).stdout
+
+
 def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
     """The doc with the table block rewritten from a fresh run, and the rows that differ."""
     head, tail = f"<!-- table: {table.name} -->\n", "<!-- /table -->"
@@ -534,10 +568,7 @@ def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
     body = start + len(head)
     end = doc.index(tail, body)
     old = doc[body:end].rstrip("\n")
-    argv = table.command.split()
-    argv[0] = sys.executable
-    proc = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=7200)
-    new = _pick(proc.stdout, old.splitlines()[0])
+    new = _pick(_benchmark_output(table.command), old.splitlines()[0])
     if not new:
         return doc, [f"{table.doc} [{table.name}]: `{table.command}` printed no such table"]
     old_rows, new_rows = old.splitlines(), new.splitlines()
