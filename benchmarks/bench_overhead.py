@@ -8,7 +8,7 @@
   (``-X importtime``): none should be.
 * ``confirm``: :func:`pinbiped.simulate.confirm_plan` per model (Table 1 knees
   free and stance knee locked, uniform rods, the human at T = 0.55 s and step
-  0.6 m, Bolt), median of N runs, with the values it reports.
+  0.6 m, Bolt): the range of N runs, with the values it reports.
 * ``sweep``: the sweep of ``--period 0.5:0.8:0.1 --workers 2``: the solves
   (``run_sweep``) against what ``write_sweep`` adds per point (the gait file
   with its verification) and once (the J-vs-T figure, matplotlib's import
@@ -57,8 +57,8 @@ def bench_cli(runs: int) -> None:
         ).stderr
     imported = {line.split("|")[-1].strip().split(".")[0] for line in trace.splitlines()}
     heavy = sorted(imported & set(HEAVY)) or ["none"]
-    print(f"python -m pinbiped.optimize: {_median_range(walls)} over {runs} runs")
-    print(f"  heavy optional packages imported: {', '.join(heavy)}")
+    print(f"time of python -m pinbiped.optimize, wall: {_median_range(walls)} over {runs} runs")
+    print(f"heavy optional packages it imports: {', '.join(heavy)}")
 
 
 def _confirm_cases() -> list[tuple[str, GaitProblem]]:
@@ -86,7 +86,7 @@ def _confirm_cases() -> list[tuple[str, GaitProblem]]:
 
 
 def bench_confirm(runs: int) -> None:
-    """confirm_plan per model (each solved first), median of ``runs``."""
+    """confirm_plan per model (each solved first): its time's range over ``runs``."""
     from pinbiped import solve_problem
     from pinbiped.simulate import confirm_plan
 
@@ -101,7 +101,7 @@ def bench_confirm(runs: int) -> None:
             secs.append(time.perf_counter() - start)
         td = v["touchdown_time_error"]
         print(
-            f"| {label} | {statistics.median(secs):.3f} | {v['forward_max_angle_error']:.6e} | "
+            f"| {label} | {min(secs):.3f}-{max(secs):.3f} | {v['forward_max_angle_error']:.6e} | "
             f"{'none' if td is None else f'{td:.6e}'} |",
             flush=True,
         )
@@ -138,9 +138,12 @@ def bench_sweep() -> None:
         j_vs_t_figure(runs, out / "J_vs_T.png")
         figure = time.perf_counter() - start
     n = len(points)
-    print(f"sweep of {n} points, 2 workers: solves {solves:.2f} s ({solves / n:.2f} s per point)")
-    print(f"  per point: gait file with its verification {per_point:.3f} s")
-    print(f"  once: J-vs-T figure {figure:.2f} s (matplotlib's import included)")
+    print(
+        f"time of a sweep of {n} points on 2 workers: solves {solves:.2f} s "
+        f"({solves / n:.2f} s per point); per point, the gait file with its verification "
+        f"{per_point:.3f} s; once, the J-vs-T figure {figure:.2f} s (matplotlib's import "
+        "included)"
+    )
 
 
 def main() -> None:

@@ -45,6 +45,7 @@ from string import Formatter
 import numpy as np
 
 from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
+from pinbiped.adjustments import Tolerances
 from pinbiped.robots import robot_table
 from pinbiped.simulate import confirm_plan
 from pinbiped.solver import solve_best
@@ -122,6 +123,7 @@ def work() -> dict[str, float]:
     ):
         problem, sol = _solve(biped, **options)
         out |= {f"{key}obj": problem.objective(sol.x), f"{key}J": sol.J}  # type: ignore[attr-defined]
+        out[f"{key}work"] = sol.gait(str(shipped_urdf())).problem.get("mechanical_work", np.nan)  # type: ignore[attr-defined]
         out[f"{key}its"] = sol.info.iterations  # type: ignore[attr-defined]
     out["J0"] = _solve(biped)[1].J  # type: ignore[attr-defined]
     return out
@@ -161,6 +163,20 @@ def free_restarts() -> dict[str, float]:
         "rJ": best.J,
         "rT": best.problem.options.period,
     }
+
+
+def rounded_pi() -> dict[str, float]:
+    """The shipped URDF with π rounded: the hip axis' tilt, and J (knees free) against exact."""
+    xml = Path(shipped_urdf()).read_text()
+    out: dict[str, float] = {}
+    for digits, pi in ((6, "3.14159"), (5, "3.1416"), (4, "3.142")):
+        rounded = xml.replace("3.141592653589793", pi)
+        biped = Biped(rounded, tolerances=Tolerances(axis=1e-2))
+        out[f"a{digits}"] = biped.adjustments[0].amount
+    exact = _solve(Biped(xml))[1].J  # type: ignore[attr-defined]
+    six = _solve(Biped(xml.replace("3.141592653589793", "3.14159")))[1].J  # type: ignore[attr-defined]
+    out["bound"] = 10.0 ** np.ceil(np.log10(max(abs(six - exact) / exact, 1e-16)))
+    return out
 
 
 def _lowest_toe(problem: GaitProblem, x: np.ndarray, samples: int = 2001) -> float:
@@ -282,12 +298,24 @@ def _simplest_quotes() -> tuple[Quote, ...]:
     return tuple(rows)
 
 
-def _robot(robot: str, trunk: str, **options: object) -> dict[str, float]:
+def _robot(robot: str, trunk: str, restarts: int = 0, **options: object) -> dict[str, float]:
+    """The default solve of a reduced robot; with ``restarts``, how many of the starts of
+    ``solve_best`` end at the best J (to 1e-8) and that J."""
     table = robot_table(robot, trunk)
-    biped = Biped(biped_urdf(table), f"{table.name}.urdf")
+    urdf = Path(tempfile.mkdtemp()) / f"{table.name}.urdf"
+    urdf.write_text(biped_urdf(table))
+    biped = Biped.from_urdf(urdf)
     problem, sol = _solve(biped, **options)
     v = confirm_plan(problem, sol.x)  # type: ignore[attr-defined]
-    return {
+    out: dict[str, float] = {}
+    if restarts:
+        best, report = solve_best(problem, str(urdf), restarts)
+        out["best"] = best.J
+        out["found"] = sum(ok and abs(j - best.objective) <= 1e-8 * j for _, j, ok in report)
+        out["starts"] = len(report)
+    return out | {
+        "leg": table.thigh.length + table.shank.length,
+        "leg_kg": table.thigh.mass + table.shank.mass,
         "J": sol.J,  # type: ignore[attr-defined]
         "its": sol.info.iterations,  # type: ignore[attr-defined]
         "hip": table.hip_mass,
@@ -300,8 +328,8 @@ def _robot(robot: str, trunk: str, **options: object) -> dict[str, float]:
 
 
 def human() -> dict[str, float]:
-    drop = _robot("human", "drop", period=0.55, step_length=0.6)
-    lump = _robot("human", "lump", period=0.55, step_length=0.6)
+    drop = _robot("human", "drop", restarts=8, period=0.55, step_length=0.6)
+    lump = _robot("human", "lump", restarts=2, period=0.55, step_length=0.6)
     return {f"d{k}": v for k, v in drop.items()} | {f"l{k}": v for k, v in lump.items()}
 
 
@@ -361,6 +389,7 @@ SOURCES = (
         work,
         (
             Quote("README.md", "work {wobj:.7f} J ({wits:d} iterations; J of"),
+            Quote("README.md", "(`mechanical work = {wwork:.10f} J\n  (minimised)`)"),
             Quote("README.md", "Eq. (7) {wJ:.3f} against {J0:.3f} for the torque optimum)"),
             Quote("README.md", "cost of transport\n  {cobj:.8f} ({cits:d} iterations)"),
             Quote(
@@ -379,6 +408,8 @@ SOURCES = (
             Quote("README.md", "simulation touches down {dearly:.2f} s early"),
             Quote("README.md", "With the trunk lumped ({lhip:.1f} kg at the hip) J = {lJ:.6f}"),
             Quote("README.md", "({lits:d} iterations); this model is multi-modal"),
+            Quote("README.md", "`--restarts 8` finds it from {dfound:d} of {dstarts:d} starts"),
+            Quote("README.md", "multi-modal: `--restarts 2` reaches J =\n{lbest:.6f}, so"),
         ),
     ),
     Source(
@@ -386,6 +417,10 @@ SOURCES = (
         bolt,
         (
             Quote("README.md", "converges to J = {dJ:.8f}\n({dits:d} iterations;"),
+            Quote(
+                "README.md", "Bolt (legs {dleg:.2f} m,\n{dleg_kg:.2f} kg with the trunk dropped)"
+            ),
+            Quote("README.md", "touches down at T to {dlate:.0e} s)", atol=1e-9),
             Quote(
                 "README.md",
                 "the trunk lumped to J = {lJ:.8f} ({lits:d} iterations; the forward simulation\n"
@@ -409,6 +444,20 @@ _RODS = Quote(
 )
 SOURCES += (
     Source("simplest", simplest, _simplest_quotes()),
+    Source(
+        "rounded-pi",
+        rounded_pi,
+        (
+            Quote(
+                "README.md",
+                '`rpy="3.14159 0 3.14159"` for the hip tilts its axis by {a6:.1e} rad and π\n'
+                "written `3.1416` by {a5:.1e} rad",
+            ),
+            Quote("README.md", "axis turned onto the common axis ({a6:.1e} rad)`"),
+            Quote("README.md", "refuses `3.142` ({a4:.1e} rad)"),
+            Quote("README.md", "to the same J (within {bound:.0e} relative for π to 6 digits"),
+        ),
+    ),
     Source(
         "free-restarts",
         free_restarts,

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
 
+from .adjustments import AXIS_TOLERANCE, MIRROR_TOLERANCE, Tolerances
 from .errors import InputError
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "interruptible",
     "report",
     "take_signals",
+    "tolerances",
 ]
 
 
@@ -52,6 +54,26 @@ class Parser(argparse.ArgumentParser):
             "gait", metavar="GAIT_JSON", help="a gait.json written by python -m pinbiped.optimize"
         )
 
+    def add_tolerances(self) -> None:
+        """``--axis-tolerance`` and ``--mirror-tolerance``: how far a --urdf may be from the
+        model class and still be made exact (:class:`~pinbiped.adjustments.Tolerances`)."""
+        self.add_argument(
+            "--axis-tolerance",
+            type=float,
+            default=AXIS_TOLERANCE,
+            metavar="RAD",
+            help="largest angle between a joint axis and the common one, and of the common "
+            f"one from horizontal, that the URDF's axes are turned by [rad] ({AXIS_TOLERANCE:g})",
+        )
+        self.add_argument(
+            "--mirror-tolerance",
+            type=float,
+            default=MIRROR_TOLERANCE,
+            metavar="REL",
+            help="largest relative difference between the legs that is averaged away "
+            f"(lengths, masses, COM; inertias ten times it) ({MIRROR_TOLERANCE:g})",
+        )
+
     def add_html(self, default: str) -> None:
         """``--html [FILE]``: also write a standalone meshcat HTML animation, to FILE or,
         given without one, to ``default`` (the same option in optimize, simulate and view)."""
@@ -66,6 +88,11 @@ class Parser(argparse.ArgumentParser):
 
 
 _DEFAULT_HTML = Path("\0default")  # --html given without a FILE
+
+
+def tolerances(args: argparse.Namespace) -> Tolerances:
+    """The :class:`~pinbiped.adjustments.Tolerances` of :meth:`Parser.add_tolerances`."""
+    return Tolerances(args.axis_tolerance, args.mirror_tolerance)
 
 
 def html_path(value: Path | None, default: Path, outputs: tuple[Path, ...] = ()) -> Path | None:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .adjustments import Tolerances
 from .errors import InputError
 from .files import load_json, read_input, write_json
 from .impact import impact
@@ -161,6 +162,11 @@ class Gait:
                         f"{given:.6g}; give the URDF the gait was solved for (--urdf)"
                     )
 
+    def tolerances(self) -> Tolerances:
+        """The loading tolerances the gait's model was made exact with (defaults if unsaid)."""
+        recorded = self.model.get("tolerances")
+        return Tolerances(**recorded) if isinstance(recorded, dict) else Tolerances()
+
     def options(self) -> GaitOptions:
         """The problem options this gait was solved with."""
         p = self.problem
@@ -270,6 +276,7 @@ def _from_document(cls: type[Gait], doc: dict[str, Any]) -> Gait:
     )
     if not isinstance(model.get("urdf"), str) or not isinstance(model.get("links"), list):
         raise _MalformedError("model.urdf must be a path and model.links a list")
+    _check_tolerances(model)
     for key in ("period", "step_length", "slope"):
         _number(problem, key, "problem")
     segments = problem.get("segments")
@@ -310,8 +317,41 @@ def _from_document(cls: type[Gait], doc: dict[str, Any]) -> Gait:
     )
 
 
+def _check_tolerances(model: dict[str, Any]) -> None:
+    """``model.tolerances``, if present: {"axis": rad, "mirror": relative}, both in range;
+    ``model.adjustments``, if present: a list of {"what": str, "amount": number, "unit": str}."""
+    made = model.get("adjustments", [])
+    if not isinstance(made, list) or not all(
+        isinstance(a, dict)
+        and set(a) == {"what", "amount", "unit"}
+        and isinstance(a["what"], str)
+        and isinstance(a["unit"], str)
+        and isinstance(a["amount"], (int, float))
+        and not isinstance(a["amount"], bool)
+        for a in made
+    ):
+        raise _MalformedError('model.adjustments must be a list of {"what", "amount", "unit"}')
+    recorded = model.get("tolerances")
+    if recorded is None:
+        return
+    if not isinstance(recorded, dict) or set(recorded) != {"axis", "mirror"}:
+        raise _MalformedError('model.tolerances must be {"axis": rad, "mirror": relative}')
+    for key in ("axis", "mirror"):
+        _number(recorded, key, "model.tolerances")
+    try:
+        Tolerances(**recorded)
+    except InputError as exc:
+        raise _MalformedError(f"model.tolerances: {exc}") from None
+
+
 def _model_dict(biped: Biped, urdf: str) -> dict[str, Any]:
-    return {"name": biped.name, "urdf": urdf, "links": [asdict(link) for link in biped.links]}
+    return {
+        "name": biped.name,
+        "urdf": urdf,
+        "links": [asdict(link) for link in biped.links],
+        "tolerances": biped.tolerances.as_dict(),
+        "adjustments": [a.as_dict() for a in biped.adjustments],
+    }
 
 
 def _problem_dict(opt: GaitOptions) -> dict[str, Any]:

@@ -21,18 +21,24 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .adjustments import (
+    Adjustment,
+    Tolerances,
+    copy_chain,
+    mirror_legs,
+    sagittal_rotation,
+    straighten_axes,
+)
 from .errors import ModelError
 from .files import read_input
 from .model_class import (
     build_models,
     check_chain,
     check_inertias,
-    check_mirror,
     check_model_numbers,
     find_toe,
     joint_axis,
     parse_urdf,
-    sagittal_rotation,
 )
 
 __all__ = ["Biped", "LinkParameters", "exchange_angles", "exchange_rates"]
@@ -83,10 +89,16 @@ class Biped:
     Args:
         urdf_xml: The URDF text.
         source: Where it came from (a path as given, for reports).
+        tolerances: How far the URDF may be from the model class (parallel,
+            horizontal axes; mirror legs) and still be made exact; the changes
+            made are :attr:`adjustments`.
     """
 
-    def __init__(self, urdf_xml: str, source: str = "<string>") -> None:
+    def __init__(
+        self, urdf_xml: str, source: str = "<string>", tolerances: Tolerances | None = None
+    ) -> None:
         self.source = source
+        self.tolerances = tolerances or Tolerances()
         robot = parse_urdf(urdf_xml, source)
         self.model, self.impact_model = build_models(urdf_xml, source)
         masses = robot.masses()
@@ -94,30 +106,45 @@ class Biped:
         check_chain(self.model, source)
         check_inertias(self.model, source)
         self.toe_frame = find_toe(self.model, masses, source)
+        self.toe_id = self.model.getFrameId(self.toe_frame)
         # Into the benchmark's frame: joint axes along ±y, stance ankle at the origin.
-        rotation = sagittal_rotation(self.model, source)
+        rotation, axes = sagittal_rotation(self.model, self.tolerances, source)
         for model, first in ((self.model, 1), (self.impact_model, 2)):
             placement = model.jointPlacements[first]
             model.jointPlacements[first] = pin.SE3(rotation @ placement.rotation, np.zeros(3))
         self.data = self.model.createData()
+        self.adjustments: list[Adjustment] = straighten_axes(
+            self.model, [rotation @ a for a in axes], self.tolerances, source
+        )
+        self.axis_sign, self.theta_offset, self._points = self._conventions()
+        names = [_body_name(self.model, j) for j in range(1, N_LINKS + 1)]
+        self.adjustments += mirror_legs(
+            self.model,
+            self.toe_id,
+            self._leg_parameters(),
+            self._points,
+            names,
+            self.tolerances,
+            source,
+        )
+        if self.adjustments:  # the impact model's chain is the swing model's
+            copy_chain(self.model, self.impact_model, self.toe_frame)
+            self.axis_sign, self.theta_offset, self._points = self._conventions()
+        self._legs = self._leg_parameters()
         self.impact_data = self.impact_model.createData()
         # Zero gravity: RNEA(q, 0, a) is then M(q) a (mass-matrix derivatives).
         self.impact_inertial_model = pin.Model(self.impact_model)
         self.impact_inertial_model.gravity.linear = np.zeros(3)
         self.impact_inertial_data = self.impact_inertial_model.createData()
-        self.toe_id = self.model.getFrameId(self.toe_frame)
         self.impact_toe_id = self.impact_model.getFrameId(self.toe_frame)
-        self.axis_sign, self.theta_offset, self._points = self._conventions()
         # θ = S q + θ_off with S lower-triangular (each link turns with all joints below it).
         self.S = np.tril(np.ones((N_LINKS, N_LINKS))) * self.axis_sign[None, :]
         self.S_inv = np.linalg.inv(self.S)
-        self._legs = self._leg_parameters()
-        check_mirror(self._legs, [link.name for link in self.links], source)
 
     @classmethod
-    def from_urdf(cls, path: str | Path) -> Biped:
-        """Load a biped from a URDF file."""
-        return cls(read_input(path, "URDF", ModelError), source=str(path))
+    def from_urdf(cls, path: str | Path, tolerances: Tolerances | None = None) -> Biped:
+        """Load a biped from a URDF file (see :class:`Biped` for ``tolerances``)."""
+        return cls(read_input(path, "URDF", ModelError), str(path), tolerances)
 
     # -- conventions ----------------------------------------------------------------
 

@@ -5,7 +5,9 @@ exactly four revolute joints with parallel, horizontal axes (stance ankle,
 stance knee, hip, swing knee), ending in a swing-toe frame fixed to the last
 link; any number of extra links fixed to the leg links (a hip mass, a lumped
 foot). Names, axis signs, the plane's orientation, link frames and off-axis
-centres of mass are free. The two legs must be mirror images.
+centres of mass are free. The two legs must be mirror images. Axes and legs
+are compared within :class:`~pinbiped.adjustments.Tolerances` and made exact
+(:mod:`pinbiped.adjustments`).
 
 The toe frame is the link named ``swing_toe`` if there is one, otherwise the
 leaf link fixed (directly or through fixed joints) to the last link: the only
@@ -40,19 +42,14 @@ __all__ = [
     "build_models",
     "check_chain",
     "check_inertias",
-    "check_mirror",
     "check_model_numbers",
     "find_toe",
     "joint_axis",
     "parse_urdf",
-    "sagittal_rotation",
 ]
 
 N_JOINTS = 4
 TOE_NAME = "swing_toe"
-_AXIS_TOL = 1e-9  # |sin| between joint axes, |cos| between an axis and gravity
-_MIRROR_RTOL = 1e-6
-_MIRROR_ATOL = 1e-9  # [m, kg, kg m^2]
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 
 
@@ -458,36 +455,6 @@ def find_toe(model: pin.Model, masses: dict[str, float], source: str) -> str:
     return str(leaves[0].name)
 
 
-def sagittal_rotation(model: pin.Model, source: str) -> np.ndarray:
-    """Rotation R (3 x 3) from the URDF root frame to the benchmark's world frame.
-
-    The joints' common axis becomes +y, gravity stays along -z, and +x is the
-    in-plane direction nearest the URDF's +x (its +y when the legs turn about x).
-    """
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    axes = []
-    for j in range(1, model.njoints):
-        axes.append(data.oMi[j].rotation @ joint_axis(model.joints[j]))
-    a = axes[0] / np.linalg.norm(axes[0])
-    for j, axis in enumerate(axes[1:], start=2):
-        if np.linalg.norm(np.cross(a, axis / np.linalg.norm(axis))) > _AXIS_TOL:
-            raise ModelError(
-                f"{source}: joint {model.names[j]!r} turns about {np.round(axis, 6).tolist()}, "
-                f"not parallel to joint {model.names[1]!r}'s {np.round(a, 6).tolist()}; "
-                "a planar biped's joint axes are parallel"
-            )
-    if abs(a[2]) > _AXIS_TOL:
-        raise ModelError(
-            f"{source}: the joint axis {np.round(a, 6).tolist()} is not horizontal; the plane "
-            "of motion must contain gravity (the URDF's -z)"
-        )
-    # Legs turning about x: +x of the walk is the URDF's +y.
-    a = a * np.sign(a[1]) if abs(a[1]) > _AXIS_TOL else -a * np.sign(a[0])
-    up = np.array([0.0, 0.0, 1.0])
-    return np.vstack([np.cross(a, up), a, up])
-
-
 def joint_axis(joint: pin.JointModel) -> np.ndarray:
     """Unit rotation axis of a revolute joint in its own frame."""
     name = joint.shortname()
@@ -512,41 +479,6 @@ def check_inertias(model: pin.Model, source: str) -> None:
                 f"{inertia.mass} kg (with its fixed links), expected > 0"
             )
         _check_moments(inertia.inertia, f"{source}: link of joint {model.names[j]!r}", False)
-
-
-def check_mirror(params: np.ndarray, names: list[str], source: str) -> None:
-    """The legs are mirror images (raises ModelError naming the numbers that differ).
-
-    ``params`` (4 x 5): per link, length [m], mass [kg], COM along the link
-    from its upper joint [m], COM toward the front [m], inertia about the COM
-    [kg m^2]. Shanks must match in all five. Thighs are compared by length and
-    by first and second moments about the hip: a point mass at the hip moves
-    with the hip whichever thigh carries it.
-    """
-    labels = ("length", "mass", "COM along", "COM forward", "inertia")
-    shank = _compare(params[0], params[3], labels)
-    thighs = [_hip_moments(params[1]), _hip_moments(params[2])]
-    thigh = _compare(
-        thighs[0], thighs[1], ("length", "first moment along", "first moment forward", "inertia")
-    )
-    problems = [f"shank {d}" for d in shank] + [f"thigh (about the hip) {d}" for d in thigh]
-    if problems:
-        raise ModelError(
-            f"{source}: the legs are not mirror images ({names[0]}/{names[1]} vs "
-            f"{names[3]}/{names[2]}): {'; '.join(problems)}; the cyclic gait exchanges them"
-        )
-
-
-def _hip_moments(p: np.ndarray) -> np.ndarray:
-    length, mass, along, forward, inertia = p
-    return np.array(
-        [length, mass * along, mass * forward, inertia + mass * (along**2 + forward**2)]
-    )
-
-
-def _compare(a: np.ndarray, b: np.ndarray, labels: tuple[str, ...]) -> list[str]:
-    bad = ~np.isclose(a, b, rtol=_MIRROR_RTOL, atol=_MIRROR_ATOL)
-    return [f"{labels[i]} {a[i]:.6g} vs {b[i]:.6g}" for i in np.flatnonzero(bad)]
 
 
 def check_model_numbers(model: pin.Model, expected_mass: float, source: str) -> None:

@@ -22,6 +22,7 @@ from .cli import (
     command,
     html_path,
     report,
+    tolerances,
 )
 from .errors import ExecutorError, InputError, PinbipedError, SolverError
 from .files import replacing, write_text
@@ -60,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
         "workers lost (the finished points written)",
     )
     p.add_argument("--urdf", help="biped URDF (default: the shipped Table 1 model)")
+    p.add_tolerances()
     p.add_argument(
         "--robot",
         choices=ROBOTS,
@@ -255,7 +257,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_output_dir(args.out)
         html = html_path(args.html, args.out / "gait.html", (args.out / "gait.json",))
         urdf, generated = _model_urdf(args)
-        biped = Biped.from_urdf(urdf) if generated is None else Biped(generated, urdf)
+        limits = tolerances(args)
+        biped = (
+            Biped.from_urdf(urdf, limits) if generated is None else Biped(generated, urdf, limits)
+        )
+        if not args.quiet:
+            for adjustment in biped.adjustments:
+                print(adjustment)
         options = GaitOptions(
             period=periods[0],
             step_length=args.step_length,
@@ -355,13 +363,14 @@ def _sweep(
             workers=args.workers,
             dask_address=args.dask,
             quiet=args.quiet,
+            tolerances=tolerances(args),
         )
     except SweepLostError as exc:
         lost, points = exc, exc.points
         if not points:
             print(f"pinbiped.optimize: {exc.reason}; no point finished", file=sys.stderr)
             return 1
-    path = write_sweep(urdf, points, args.out, lost.missing if lost else ())
+    path = write_sweep(urdf, points, args.out, lost.missing if lost else (), tolerances(args))
     if not args.quiet:
         for pt in points:
             flag = "" if pt.success else "  NOT converged"

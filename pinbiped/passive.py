@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .cli import Parser, check_output_dir, command, report
+from .cli import Parser, check_output_dir, command, report, tolerances
 from .errors import InputError, PinbipedError, SolverError
 from .files import load_json, read_input, replacing, write_json, write_text
 from .model import N_LINKS, Biped
@@ -229,6 +229,7 @@ def _parser() -> argparse.ArgumentParser:
     src.add_argument(
         "--robot", choices=ROBOTS, help="an example-robot-data robot (pinbiped.robots)"
     )
+    p.add_tolerances()
     p.add_argument(
         "--trunk",
         choices=TRUNK_OPTIONS,
@@ -286,8 +287,17 @@ def _guess(text: str) -> np.ndarray:
 def _model(args: argparse.Namespace) -> tuple[Biped, dict[str, Any], str | None, float]:
     """The biped, its description for passive.json, its URDF text to write, the default slope."""
     if args.urdf is not None:
-        biped = Biped.from_urdf(args.urdf)
-        return biped, {"name": biped.name, "urdf": str(args.urdf)}, None, np.radians(3.0)
+        biped = Biped.from_urdf(args.urdf, tolerances(args))
+        if not args.quiet:
+            for adjustment in biped.adjustments:
+                print(adjustment)
+        described: dict[str, Any] = {
+            "name": biped.name,
+            "urdf": str(args.urdf),
+            "tolerances": biped.tolerances.as_dict(),
+            "adjustments": [a.as_dict() for a in biped.adjustments],
+        }
+        return biped, described, None, np.radians(3.0)
     if args.robot is not None:
         trunk = args.trunk or "drop"
         table = robot_table(args.robot, trunk=trunk)

@@ -7,6 +7,8 @@ import ctypes
 import os
 import signal
 import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -44,7 +46,26 @@ def _worker_init(parent: int) -> None:
 class _WorkerPool(ProcessPoolExecutor):
     """Workers are started (inside ``submit``) with SIGINT blocked, which they inherit
     until their initializer has installed the quiet handler: otherwise a Ctrl-C while a
-    worker boots raises KeyboardInterrupt there, with a traceback."""
+    worker boots raises KeyboardInterrupt there, with a traceback.
+
+    ``shutdown`` does not wait for ever on a pool a worker died in: a worker that exits
+    (Ctrl-C) or is killed (OOM) while it holds the task queue's lock leaves the others
+    blocked on that lock, and ProcessPoolExecutor's shutdown joins them; they are killed.
+    """
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        processes = list((self._processes or {}).values())
+        manager: threading.Thread | None = getattr(self, "_executor_manager_thread", None)
+        super().shutdown(wait=False, cancel_futures=cancel_futures)
+        if not wait:
+            return
+        while alive := [p for p in processes if p.is_alive()]:
+            if any(p.exitcode not in (None, 0) for p in processes):  # one died: the pool is lost
+                for p in alive:
+                    p.kill()
+            time.sleep(0.01)
+        if manager is not None:
+            manager.join()
 
     def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> Any:
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})

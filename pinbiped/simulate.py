@@ -177,7 +177,7 @@ def load_plan(path: str | Path) -> tuple[Plan, Gait]:
     urdf = Path(gait.model["urdf"])
     if not urdf.is_file() and (Path(path).parent / urdf).is_file():
         urdf = Path(path).parent / urdf
-    biped = Biped.from_urdf(urdf)
+    biped = Biped.from_urdf(urdf, gait.tolerances())
     gait.check_model(biped, urdf)
     problem = GaitProblem(biped, gait.options())
     knots = np.stack([gait.knots[k] for k in ("theta", "dtheta", "ddtheta", "dddtheta")], axis=1)

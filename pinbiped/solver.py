@@ -27,6 +27,7 @@ from scipy.optimize import NonlinearConstraint, OptimizeResult, minimize
 from scipy.sparse import csr_matrix
 
 from .active_set import Constraints, activity, check_active, guess_active
+from .adjustments import Tolerances
 from .errors import ExecutorError
 from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
@@ -561,9 +562,11 @@ def improves(new_ok: bool, new_j: float, old_ok: bool, old_j: float) -> bool:
     return new_ok and (not old_ok or new_j < old_j * (1 - IMPROVEMENT))
 
 
-def _solve_start(urdf: str, options: GaitOptions, x0: np.ndarray | None, maxiter: int) -> Solution:
+def _solve_start(
+    urdf: str, options: GaitOptions, x0: np.ndarray | None, maxiter: int, tolerances: Tolerances
+) -> Solution:
     """One solve in a worker process (the URDF loaded there)."""
-    return solve_problem(GaitProblem(Biped.from_urdf(urdf), options), x0, maxiter)
+    return solve_problem(GaitProblem(Biped.from_urdf(urdf, tolerances), options), x0, maxiter)
 
 
 def solve_best(
@@ -584,7 +587,7 @@ def solve_best(
     starts: list[tuple[str, np.ndarray | None]] = [("default", None)]
     starts += [(f"restart {k + 1}", x) for k, x in enumerate(problem.random_starts(restarts))]
     if workers > 1 and len(starts) > 1:
-        jobs = [(urdf, problem.options, x0, maxiter) for _, x0 in starts]
+        jobs = [(urdf, problem.options, x0, maxiter, problem.biped.tolerances) for _, x0 in starts]
         with process_pool(min(workers, len(jobs))) as pool:
             try:
                 solutions = list(pool.map(_solve_start, *zip(*jobs, strict=True)))

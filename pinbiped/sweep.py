@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .adjustments import Tolerances
 from .errors import ExecutorError, InputError
 from .files import write_json
 from .gait import Gait, SolverInfo
@@ -107,12 +108,14 @@ def solve_point(
     options: GaitOptions,
     starts: Sequence[tuple[str, np.ndarray | None]],
     maxiter: int = 3000,
+    tolerances: Tolerances | None = None,
 ) -> SweepPoint:
     """Solve from each start (knots, or None for the default); keep the lowest objective that
-    converged (or, if none did, the first start's)."""
+    converged (or, if none did, the first start's). The model is loaded from ``urdf`` with
+    ``tolerances`` (see :class:`~pinbiped.model.Biped`)."""
     from .solver import solve_problem
 
-    problem = GaitProblem(Biped.from_urdf(urdf), options)
+    problem = GaitProblem(Biped.from_urdf(urdf, tolerances), options)
     best: SweepPoint | None = None
     for label, knots in starts:
         x0 = None if knots is None else problem.x_from_knots(knots)
@@ -124,8 +127,8 @@ def solve_point(
     return best
 
 
-def _first_starts(urdf: str, options: GaitOptions, restarts: int) -> list[tuple[str, Any]]:
-    problem = GaitProblem(Biped.from_urdf(urdf), options)
+def _first_starts(biped: Biped, options: GaitOptions, restarts: int) -> list[tuple[str, Any]]:
+    problem = GaitProblem(biped, options)
     starts: list[tuple[str, Any]] = [("default", None)]
     for k, x in enumerate(problem.random_starts(restarts)):
         starts.append((f"restart {k + 1}", problem.knots(x)))
@@ -258,11 +261,13 @@ def run_sweep(
     quiet: bool = False,
     maxiter: int = 3000,
     rounds: int = 3,
+    tolerances: Tolerances | None = None,
 ) -> list[SweepPoint]:
     """Solve every (period, lock) combination; see the module docstring."""
     grid = [replace(base, period=p, lock_knee=lk) for lk in locks for p in periods]
+    biped = Biped.from_urdf(urdf, tolerances)
     for opt in grid:
-        GaitProblem(Biped.from_urdf(urdf), opt).initial_guess()  # reachable, before any work
+        GaitProblem(biped, opt).initial_guess()  # reachable, before any work
     executor: Any = None
     client = None
     if dask_address is not None:
@@ -271,7 +276,9 @@ def run_sweep(
         executor = process_pool(workers)
     progress = _Progress(quiet)
     try:
-        jobs = [(urdf, opt, _first_starts(urdf, opt, restarts), maxiter) for opt in grid]
+        jobs = [
+            (urdf, opt, _first_starts(biped, opt, restarts), maxiter, tolerances) for opt in grid
+        ]
         progress.phase("solves", len(jobs))
         try:
             points = _map(executor, solve_point, jobs, progress)
@@ -298,7 +305,7 @@ def run_sweep(
                     if o.period == opt.period and o.lock_knee != opt.lock_knee and other.success:
                         starts.append((f"from knee lock {o.lock_knee}", other.knots))
                 if starts:
-                    jobs.append((urdf, opt, starts, maxiter))
+                    jobs.append((urdf, opt, starts, maxiter, tolerances))
                     index.append(i)
             improved = False
             progress.phase(f"re-solves, round {round_ + 1}", len(jobs))
@@ -329,7 +336,11 @@ def run_sweep(
 
 
 def write_sweep(
-    urdf: str, points: list[SweepPoint], out: Path, missing: Sequence[GaitOptions] = ()
+    urdf: str,
+    points: list[SweepPoint],
+    out: Path,
+    missing: Sequence[GaitOptions] = (),
+    tolerances: Tolerances | None = None,
 ) -> Path:
     """``out/runs/<name>/gait.json`` per point, ``out/sweep.json`` and ``out/J_vs_T.png``.
 
@@ -338,7 +349,7 @@ def write_sweep(
     from .plots import j_vs_t_figure, objective_label
 
     runs = []
-    biped = Biped.from_urdf(urdf)
+    biped = Biped.from_urdf(urdf, tolerances)
     for pt in points:
         problem = GaitProblem(biped, pt.options)
         x = problem.x_from_knots(pt.knots)

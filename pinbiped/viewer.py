@@ -237,7 +237,7 @@ class GaitScene:
             raise InputError(
                 f"the gait's URDF {str(self.urdf)!r} is not found; give its path (--urdf PATH)"
             )
-        self.biped = Biped.from_urdf(self.urdf)
+        self.biped = Biped.from_urdf(self.urdf, gait.tolerances())
         gait.check_model(self.biped, self.urdf)
         t, theta = _samples(gait)
         self.model = pin.Model(self.biped.model)  # its root joint is moved step by step

@@ -1,6 +1,10 @@
-"""Shared fixtures: the shipped Table 1 biped and its uniform-rod variant."""
+"""Shared fixtures: the shipped Table 1 biped and its uniform-rod variant; running a command."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -23,3 +27,14 @@ def biped() -> Biped:
 @pytest.fixture(scope="session")
 def rod_biped() -> Biped:
     return Biped.from_urdf(shipped_urdf("biped4_rod"))
+
+
+def run_command(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``python -m pinbiped.MODULE ARGS`` in ``cwd``, its output captured (2 min at most)."""
+    return subprocess.run(
+        [sys.executable, "-m", f"pinbiped.{module}", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )

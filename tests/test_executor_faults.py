@@ -67,10 +67,10 @@ def test_a_server_that_is_not_dask_is_one_line(tmp_path: Path, capsys) -> None:
     assert f"--dask {address}" in err and len(err.splitlines()) == 1
 
 
-def _dies_at_07(urdf, options, starts, maxiter=3000):  # type: ignore[no-untyped-def]
+def _dies_at_07(urdf, options, starts, maxiter=3000, tolerances=None):  # type: ignore[no-untyped-def]
     if options.period == pytest.approx(0.7):
         os.kill(os.getpid(), signal.SIGKILL)
-    return _SOLVE_POINT(urdf, options, starts, maxiter)
+    return _SOLVE_POINT(urdf, options, starts, maxiter, tolerances)
 
 
 _SOLVE_POINT = pinbiped.sweep.solve_point
@@ -97,10 +97,10 @@ def test_a_killed_pool_worker_keeps_the_finished_points(
     assert 0.7 in missing and sorted(kept + missing) == pytest.approx([0.5, 0.6, 0.7, 0.8])
 
 
-def _start_dies(urdf, options, x0, maxiter):  # type: ignore[no-untyped-def]
+def _start_dies(urdf, options, x0, maxiter, tolerances):  # type: ignore[no-untyped-def]
     if x0 is not None:
         os.kill(os.getpid(), signal.SIGKILL)
-    return _SOLVE_START(urdf, options, x0, maxiter)
+    return _SOLVE_START(urdf, options, x0, maxiter, tolerances)
 
 
 _SOLVE_START = pinbiped.solver._solve_start

@@ -12,17 +12,9 @@ import pytest
 
 from pinbiped.files import MAX_INPUT_BYTES
 
+from .conftest import run_command as _run
+
 DEEP = "[" * 100_000 + "]" * 100_000
-
-
-def _run(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", f"pinbiped.{module}", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -188,6 +180,10 @@ MALFORMED = [
     ("solver.iterations", True, "solver.iterations"),
     ("knots.t", ["0", "0.6"], "knots.t"),
     ("samples.theta", [["0.1", 0, 0, 0]], "samples.theta"),
+    ("model.tolerances", {"axis": "1e-4", "mirror": 1e-3}, "model.tolerances.axis"),
+    ("model.tolerances", {"axis": 1.0, "mirror": 1e-3}, "axis tolerance must be"),
+    ("model.tolerances", [1e-4, 1e-3], "model.tolerances"),
+    ("model.adjustments", [{"what": 1, "amount": 0, "unit": "rad"}], "model.adjustments"),
 ]
 
 

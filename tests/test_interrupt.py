@@ -96,7 +96,7 @@ def test_non_converged_run_says_so_and_suggests(tmp_path: Path, capsys) -> None:
 _CTRL_C_IDLE_POOL = """
 import os, signal, time
 from pinbiped.processes import process_pool
-for _ in range(10):
+for _ in range(20):
     with process_pool(2) as pool:
         pool.submit(abs, -1)  # the workers start now: the Ctrl-C may reach them booting
         try:
@@ -108,7 +108,10 @@ for _ in range(10):
 
 
 def test_ctrl_c_leaves_pool_workers_quiet() -> None:
-    """Idle workers of a solve's or a sweep's pool print no KeyboardInterrupt traceback."""
+    """Idle workers of a solve's or a sweep's pool print no KeyboardInterrupt traceback, and
+    the pool's shutdown returns (a worker that the Ctrl-C ended while it held the task
+    queue's lock left the other blocked on it, and shutdown waited for ever: about one
+    pool in 200 before _WorkerPool.shutdown killed such workers)."""
     proc = subprocess.run(
         [sys.executable, "-c", _CTRL_C_IDLE_POOL],
         capture_output=True,
@@ -116,7 +119,7 @@ def test_ctrl_c_leaves_pool_workers_quiet() -> None:
         timeout=60,
         start_new_session=True,
     )
-    assert proc.stdout.split() == ["parent", "interrupted"] * 10, proc.stderr
+    assert proc.stdout.split() == ["parent", "interrupted"] * 20, proc.stderr
     assert "Traceback" not in proc.stderr, proc.stderr
 
 
