@@ -237,6 +237,53 @@ def compass() -> dict[str, float]:
     return out
 
 
+def compass_cycle() -> dict[str, float]:
+    """docs/PASSIVE.md's compass gait: ``python -m pinbiped.passive --model compass`` (its
+    passive.json), in the literature's convention at g = 9.8, and the clearance modes."""
+    from pinbiped.passive import compass_gait_table
+    from pinbiped.shooting import passive_walker
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "pinbiped.passive", "--model", "compass", "--out", "c"]
+        subprocess.run([*cmd, "--quiet"], cwd=tmp, check=True, timeout=600)
+        doc = json.loads((Path(tmp) / "c" / "passive.json").read_text())
+    theta, dtheta = (np.array(doc["fixed_point"][k]) for k in ("theta", "dtheta"))
+    rate = np.sqrt(9.8 / 9.81)  # a passive gait of point masses rescales its time with g
+    eig = [complex(*e) for e in doc["return_map"]["eigenvalues"]]
+    other = sorted((abs(complex(*e)) for e in doc["other_cycles"][0]["eigenvalues"]), reverse=True)
+    out = {
+        "ths": -theta[0],
+        "thns": -(theta[2] - np.pi),
+        "dths": -dtheta[0] * rate,
+        "dthns": -dtheta[2] * rate,
+        "T": doc["period"],
+        "T98": doc["period"] / rate,
+        "step": doc["step_length"],
+        "speed": doc["speed"],
+        "loss": doc["impact"]["kinetic_energy_loss"],
+        "re": eig[0].real,
+        "im": abs(eig[0].imag),
+        "third": eig[2].real,
+        "rho": doc["return_map"]["spectral_radius"],
+        "fd": doc["return_map"]["eigenvalue_agreement"],
+        "T2": doc["other_cycles"][0]["period"],
+        "step2": doc["other_cycles"][0]["step_length"],
+        "e21": other[0],
+        "e22": other[1],
+        "e23": other[2],
+    }
+    biped, slope = Biped(biped_urdf(compass_gait_table())), doc["slope"]
+    for mode in ("on", "off"):
+        walker = passive_walker(biped, slope, "both", mode)
+        step = walker.step(walker.joint_state(np.concatenate([theta, dtheta])), samples=201)
+        if mode == "on":
+            out["fall"] = step.duration
+        else:
+            toes = np.array([biped.toe(th) for th in step.theta])
+            out["sink_mm"] = -1e3 * float(np.min(toes[:, 1] + np.tan(slope) * toes[:, 0]))
+    return out
+
+
 BETAS = ("1e-2", "1e-3", "1e-4", "1e-5", "1e-6")
 
 
@@ -249,10 +296,11 @@ def simplest() -> dict[str, float]:
         from tests.test_passive import garcia_reference
     finally:
         sys.path.pop(0)
-    _, _, eig0 = garcia_reference()
+    fixed0, tau0, eig0 = garcia_reference()
     lam0 = eig0[np.argmax(eig0.imag)]
     g = 9.81
-    out: dict[str, float] = {}
+    out: dict[str, float] = {"th0": fixed0[0], "dth0": fixed0[1], "tau0": tau0}
+    out |= {"re0": lam0.real, "im0": lam0.imag}
     with tempfile.TemporaryDirectory() as tmp:
         for b in BETAS:
             cmd = [sys.executable, "-m", "pinbiped.passive", "--model", "simplest"]
@@ -273,6 +321,14 @@ def simplest() -> dict[str, float]:
             out[f"stau{k}"] = short["period"] * np.sqrt(g)
             big = sorted((abs(complex(*e)) for e in short["eigenvalues"]), reverse=True)
             out[f"se1{k}"], out[f"se2{k}"] = big[0], big[1]
+            sizes = sorted(abs(complex(*e)) for e in rm["eigenvalues"])
+            out[f"zero{k}"], out[f"cube{k}"] = sizes[0], sizes[1]
+            if b == "1e-4":
+                out |= {"T4": doc["period"], "step4": doc["step_length"]}
+                out |= {"rho4": rm["spectral_radius"]}
+    out["zero"] = max(out[f"zero{b.replace('-', 'm')}"] for b in BETAS)
+    out["fd_big"] = max(out[f"fd{b.replace('-', 'm')}"] for b in BETAS[:3])
+    out["fd_small"] = max(out[f"fd{b.replace('-', 'm')}"] for b in BETAS[3:])
     return out
 
 
@@ -295,6 +351,29 @@ def _simplest_quotes() -> tuple[Quote, ...]:
         for b in ("1e-4", "1e-6")
         for k in [b.replace("-", "m")]
     ]
+    rows += [
+        Quote(
+            "docs/PASSIVE.md",
+            "| β = 0, Garcia's equations integrated here | {th0:.8f} | {dth0:.8f} | {tau0:.6f} | "
+            "{re0:.6f} ± {im0:.6f}i | | |",
+        ),
+        Quote("docs/PASSIVE.md", "One eigenvalue is zero (to {zero:.0e}: the touchdown surface)"),
+        Quote(
+            "docs/PASSIVE.md",
+            "vanishes as β³ ({cube1em2:.1e}, {cube1em3:.1e}, {cube1em4:.1e} at β = 1e-2, 1e-3, "
+            "1e-4)",
+        ),
+        Quote(
+            "docs/PASSIVE.md",
+            "The two linearisations agree to {fd_big:.1e} for β ≥ 1e-4 and only to "
+            "{fd_small:.0e} below",
+        ),
+        Quote(
+            "docs/PASSIVE.md",
+            "period\n{T4:.4f} s (τ = {tau1em4:.4f}), step {step4:.4f} m, spectral radius "
+            "{rho4:.4f}.",
+        ),
+    ]
     return tuple(rows)
 
 
@@ -315,7 +394,7 @@ def _robot(robot: str, trunk: str, restarts: int = 0, **options: object) -> dict
         out["starts"] = len(report)
     return out | {
         "leg": table.thigh.length + table.shank.length,
-        "leg_kg": table.thigh.mass + table.shank.mass,
+        "legs_kg": 2 * (table.thigh.mass + table.shank.mass),
         "J": sol.J,  # type: ignore[attr-defined]
         "its": sol.info.iterations,  # type: ignore[attr-defined]
         "hip": table.hip_mass,
@@ -417,9 +496,7 @@ SOURCES = (
         bolt,
         (
             Quote("README.md", "converges to J = {dJ:.8f}\n({dits:d} iterations;"),
-            Quote(
-                "README.md", "Bolt (legs {dleg:.2f} m,\n{dleg_kg:.2f} kg with the trunk dropped)"
-            ),
+            Quote("README.md", "Bolt (legs {dleg:.2f} m long,\n{dlegs_kg:.2f} kg together)"),
             Quote("README.md", "touches down at T to {dlate:.0e} s)", atol=1e-9),
             Quote(
                 "README.md",
@@ -507,6 +584,35 @@ SOURCES += (
             ),
         ),
     ),
+    Source(
+        "compass-cycle",
+        compass_cycle,
+        (
+            Quote(
+                "docs/PASSIVE.md",
+                "| here, g = 9.8 | {ths:.6f} | {thns:.6f} | {dths:.6f} | {dthns:.6f} |",
+            ),
+            Quote(
+                "docs/PASSIVE.md",
+                "- period {T:.4f} s ({T98:.4f} s at g = 9.8), step length {step:.4f} m along the\n"
+                "  slope, {speed:.3f} m/s; the impact loses {loss:.6f} J a step",
+            ),
+            Quote(
+                "docs/PASSIVE.md",
+                "eigenvalues (section q1, q3, q1', q3'): {re:.6f} ± {im:.6f}i,\n"
+                "  {third:.6f} and 0",
+            ),
+            Quote("docs/PASSIVE.md", "spectral radius {rho:.4f}:\n  **stable**"),
+            Quote("docs/PASSIVE.md", "the finite-difference eigenvalues agree to {fd:.1e};"),
+            Quote(
+                "docs/PASSIVE.md",
+                "gait: period {T2:.4f} s, step {step2:.4f} m,\n"
+                "  eigenvalues {e21:.4f}, {e22:.4f}, {e23:.4f}, 0.",
+            ),
+            Quote("docs/PASSIVE.md", "the toe sinks {sink_mm:.1f} mm\nbelow the slope"),
+            Quote("docs/PASSIVE.md", "`on` ends that step at\n{fall:.2f} s as a fall"),
+        ),
+    ),
     Source("benchmark", benchmark, (*_TABLE, _RODS, _DIP)),
     Source(
         "walk",
@@ -559,6 +665,8 @@ TABLES = (
     Table("peer", "README.md", "python benchmarks/bench_peer.py"),
     Table("peer-summary", "README.md", "python benchmarks/bench_peer.py"),
     Table("options", "README.md", "python benchmarks/bench_options.py"),
+    Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
+    Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
 )
 _SECONDS_HEADER = re.compile(r"\[s\]|^s |seconds|\bratio\b")  # time columns, not compared
 
