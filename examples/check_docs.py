@@ -5,7 +5,9 @@
     python examples/check_docs.py --check --only human,bolt
     python examples/check_docs.py --check --tables  # also the benchmarks' tables (~30 min)
 
-Three kinds of quotes are covered:
+Four kinds of quotes are covered (``reproduction``: docs/REPRODUCTION.md, which
+``examples/reproduce_paper.py`` writes whole, compared line by line with a fresh
+run as an output block is):
 
 * output blocks: a fenced block starting with ``$ python -m pinbiped...`` is the
   command's output. The fresh output must match it line by line, its text
@@ -668,6 +670,7 @@ TABLES = (
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
 )
+REPRODUCTION = "docs/REPRODUCTION.md"  # written whole by examples/reproduce_paper.py
 _SECONDS_HEADER = re.compile(r"\[s\]|^s |seconds|\bratio\b")  # time columns, not compared
 
 
@@ -828,6 +831,24 @@ def check_block(doc: str, block: Block, output: str) -> tuple[str, list[str]]:
     return doc[:body] + output + doc[end:], problems
 
 
+def check_generated(doc: str, name: str) -> tuple[str, list[str]]:
+    """docs/REPRODUCTION.md against a fresh ``examples/reproduce_paper.py`` run, line by line
+    as an output block; the fresh text if they differ."""
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [sys.executable, str(ROOT / "examples" / "reproduce_paper.py"), "--out", tmp]
+        subprocess.run([*argv, "--quiet"], cwd=tmp, capture_output=True, timeout=1800, check=True)
+        new = (Path(tmp) / "REPRODUCTION.md").read_text()
+    old_lines, new_lines = doc.splitlines(), new.splitlines()
+    problems = [
+        f"{name}: doc {a!r}\n    now {b!r}"
+        for a, b in zip(old_lines, new_lines, strict=False)
+        if not _lines_agree(a, b)
+    ]
+    if len(old_lines) != len(new_lines):
+        problems.append(f"{name}: {len(old_lines)} lines in the doc, {len(new_lines)} now")
+    return (new if problems else doc), problems
+
+
 # -- command line -----------------------------------------------------------------------
 
 
@@ -861,6 +882,9 @@ def main(argv: list[str] | None = None) -> int:
                     doc(block.doc), block, run_block(block, Path(tmp))
                 )
                 problems += found
+    if only is None or "reproduction" in only:
+        docs[REPRODUCTION], found = check_generated(doc(REPRODUCTION), REPRODUCTION)
+        problems += found
     for table in TABLES if args.tables else ():
         if only is None or table.name in only:
             docs[table.doc], found = check_table(doc(table.doc), table)

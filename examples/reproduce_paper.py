@@ -214,7 +214,8 @@ def report(  # type: ignore[type-arg]
             f"| the optimal gait with flexion looks human (knee bent in stance) | largest "
             f"stance-knee flexion {max_flex.get(0.6, float('nan')):.1f}° at T = 0.6 s "
             f"(range over the sweep {min(max_flex.values()):.1f}-{max(max_flex.values()):.1f}°; "
-            f"typical gait-lab values for people: 15-20° in early stance) | partly: see Fig. 5 |",
+            "people flex the knee to about 15° in loading response, Perry & Burnfield, Gait "
+            "Analysis, 2nd ed., 2010) | partly: see Fig. 5 |",
             f"| feed-forward simulation reproduces the plan | largest angle difference over one "
             f"step {fwd:.1e} rad (all gaits) | yes |",
             "",
