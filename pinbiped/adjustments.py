@@ -30,19 +30,21 @@ tolerance and the option that would accept it.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import InputError, ModelError
 from .model_class import joint_axis
+from .urdf import LegTable, Segment
 
 __all__ = [
     "AXIS_TOLERANCE",
     "MIRROR_TOLERANCE",
     "Adjustment",
     "Tolerances",
+    "average_legs",
     "copy_chain",
     "horizontal_axis",
     "mirror_legs",
@@ -229,6 +231,47 @@ def _differences(
     return out
 
 
+def average_legs(
+    table: LegTable, other: LegTable, tolerances: Tolerances, source: str
+) -> tuple[LegTable, list[Adjustment]]:
+    """The mean of a robot's two measured legs (its reduction, :mod:`pinbiped.robots`), with
+    each number that differs recorded; refused beyond the mirror tolerance as in
+    :func:`mirror_legs` (each segment's length, mass, COM along and forward, inertia)."""
+    found = []
+    segments = {}
+    for label in ("thigh", "shank"):
+        a, b = getattr(table, label), getattr(other, label)
+        x = np.array([a.length, a.mass, a.com_from_upper_joint, a.com_forward, a.inertia])
+        y = np.array([b.length, b.mass, b.com_from_upper_joint, b.com_forward, b.inertia])
+        length = 0.5 * (x[0] + y[0])
+        scales = np.array([length, 0.5 * (x[1] + y[1]), length, length, 0.5 * (x[4] + y[4])])
+        found += [(label, *d) for d in _differences(x, y, _SHANK, scales, tolerances)]
+        m = 0.5 * (x + y)
+        segments[label] = Segment(m[0], m[1], m[2], m[4], m[3])
+    _refuse_beyond(found, source, "the two legs")
+    made = [
+        Adjustment(f"{seg} {label} {a:.6g} vs {b:.6g} set to the mean", rel, "relative")
+        for seg, label, a, b, rel, _ in found
+    ]
+    return replace(table, thigh=segments["thigh"], shank=segments["shank"]), made
+
+
+def _refuse_beyond(
+    found: list[tuple[str, str, float, float, float, float]], source: str, legs: str
+) -> None:
+    """ModelError naming every difference over its tolerance (segment, label, a, b, rel, tol)."""
+    beyond = [d for d in found if d[4] > d[5]]
+    if beyond:
+        said = "; ".join(
+            f"{seg} {label} {a:.6g} vs {b:.6g} ({rel:.2g} relative, tolerance {tol:g})"
+            for seg, label, a, b, rel, tol in beyond
+        )
+        raise ModelError(
+            f"{source}: the legs are not mirror images ({legs}): {said}; the cyclic gait "
+            f"exchanges them ({_MIRROR_OPTION} accepts more)"
+        )
+
+
 def mirror_legs(
     model: pin.Model,
     toe_frame: int,
@@ -276,17 +319,7 @@ def mirror_legs(
         ("thigh (about the hip)", *d)
         for d in _differences(thighs[0], thighs[1], _THIGH, thigh_scales, tolerances)
     ]
-    beyond = [d for d in found if d[4] > d[5]]  # (segment, label, a, b, relative, tolerance)
-    if beyond:
-        said = "; ".join(
-            f"{seg} {label} {a:.6g} vs {b:.6g} ({rel:.2g} relative, tolerance {tol:g})"
-            for seg, label, a, b, rel, tol in beyond
-        )
-        raise ModelError(
-            f"{source}: the legs are not mirror images ({names[0]}/{names[1]} vs "
-            f"{names[3]}/{names[2]}): {said}; the cyclic gait exchanges them "
-            f"({_MIRROR_OPTION} accepts more)"
-        )
+    _refuse_beyond(found, source, f"{names[0]}/{names[1]} vs {names[3]}/{names[2]}")
     if not found:
         return []
     target = params.copy()

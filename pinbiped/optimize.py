@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .adjustments import Adjustment
 from .cli import (
     Parser,
     check_output_dir,
@@ -69,9 +71,35 @@ def _parser() -> argparse.ArgumentParser:
         "written to DIR/<robot>_<trunk>.urdf",
     )
     p.add_argument(
+        "--leg",
+        metavar="HIP,KNEE[,ANKLE]",
+        help="with --urdf of a whole robot: its leg's hip pitch, knee (and ankle pitch) joints; "
+        "the robot is reduced to the sagittal 4-link model as --robot's are, written to "
+        "DIR/<robot>_<trunk>.urdf",
+    )
+    p.add_argument(
+        "--other-leg",
+        metavar="HIP,KNEE[,ANKLE]",
+        help="with --leg: the other leg's joints; the two legs are compared and averaged "
+        "within --mirror-tolerance, and the trunk is the rest of the robot",
+    )
+    p.add_argument(
+        "--posture",
+        metavar="JOINT=RAD,...",
+        help="with --leg: the angles the robot's other joints are locked at (default: 0)",
+    )
+    p.add_argument(
+        "--sole-depth",
+        type=float,
+        metavar="M",
+        help="with --leg: the contact point this far below the ankle along the leg [m] "
+        "(default: down to the lowest frame below the knee)",
+    )
+    p.add_argument(
         "--trunk",
         choices=TRUNK_OPTIONS,
-        help="with --robot: drop the trunk (as the paper; the default) or lump it at the hip",
+        help="with --robot or --leg: drop the trunk (as the paper; the default) or lump it "
+        "at the hip",
     )
     p.add_argument(
         "--period",
@@ -146,21 +174,69 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None]:
-    """The URDF to solve: --urdf, the default, or --robot's (path in --out, and text)."""
-    if args.robot is None:
+def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None, list[Adjustment]]:
+    """The URDF to solve: --urdf, the default, or --robot's or --leg's reduction (path in
+    --out, and text), with the adjustments the reduction made."""
+    if args.leg is None:
+        for option in ("other_leg", "posture", "sole_depth"):
+            if getattr(args, option) is not None:
+                raise InputError(f"--{option.replace('_', '-')} is for --leg")
+    if args.robot is None and args.leg is None:
         if args.trunk is not None:
-            raise InputError("--trunk is for --robot's models (a URDF's legs are used as given)")
-        return (str(args.urdf) if args.urdf is not None else str(shipped_urdf())), None
-    if args.urdf is not None:
+            raise InputError("--trunk is for --robot and --leg (a 4-link URDF is used as given)")
+        return (str(args.urdf) if args.urdf is not None else str(shipped_urdf())), None, []
+    if args.urdf is not None and args.robot is not None:
         raise InputError("give --urdf or --robot, not both")
-    from .robots import robot_table
+    from .adjustments import average_legs
+    from .robots import load_robot, reduce_robot, robot_table
     from .urdf import biped_urdf, describe
 
-    table = robot_table(args.robot, args.trunk or "drop")
+    trunk = args.trunk or "drop"
+    made: list[Adjustment] = []
+    if args.robot is not None:
+        if args.leg is not None:
+            raise InputError("--leg is for a whole robot's --urdf (--robot knows its legs)")
+        table = robot_table(args.robot, trunk)
+    else:
+        if args.urdf is None:
+            raise InputError("--leg reduces a whole robot given by --urdf")
+        model = load_robot(args.urdf)
+        name = f"{_word(str(model.name)) or 'robot'}_{trunk}"
+        leg = _names(args.leg, "--leg")
+        other = _names(args.other_leg, "--other-leg") if args.other_leg else None
+        posture = _posture(args.posture) if args.posture else None
+        limits = tolerances(args)
+        options = (trunk, posture, None, args.sole_depth, name, limits.axis)
+        table = reduce_robot(model, leg, other, *options)
+        if other is not None:
+            mirror = reduce_robot(model, other, leg, *options)
+            table, made = average_legs(table, mirror, limits, args.urdf)
     if not args.quiet:
         print(describe(table))
-    return str(args.out / f"{table.name}.urdf"), biped_urdf(table)
+    return str(args.out / f"{table.name}.urdf"), biped_urdf(table), made
+
+
+def _word(text: str) -> str:
+    return re.sub(r"[^\w.-]", "_", text).strip("._-")
+
+
+def _names(text: str, option: str) -> list[str]:
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        raise InputError(f"{option} {text!r}: expected comma-separated joint names")
+    return names
+
+
+def _posture(text: str) -> dict[str, float]:
+    """``JOINT=RAD,...`` as a mapping (raises InputError)."""
+    out = {}
+    for item in text.split(","):
+        name, _, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise InputError(f"--posture {item!r}: expected JOINT=RADIANS") from None
+    return out
 
 
 def _minimised(problem: dict) -> list[str]:
@@ -256,11 +332,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         locks = parse_locks(args.lock_knee)
         check_output_dir(args.out)
         html = html_path(args.html, args.out / "gait.html", (args.out / "gait.json",))
-        urdf, generated = _model_urdf(args)
+        urdf, generated, reduced = _model_urdf(args)
         limits = tolerances(args)
         biped = (
             Biped.from_urdf(urdf, limits) if generated is None else Biped(generated, urdf, limits)
         )
+        biped.adjustments += reduced  # the legs' averaging, recorded with the model's own
         if not args.quiet:
             for adjustment in biped.adjustments:
                 print(adjustment)

@@ -35,16 +35,27 @@ above the hip and its own inertia are neglected.
 from __future__ import annotations
 
 import importlib.metadata
+import itertools
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from .adjustments import AXIS_TOLERANCE
 from .errors import InputError, ModelError
 from .urdf import LegTable, Segment
 
-__all__ = ["LEGS", "ROBOTS", "TRUNK_OPTIONS", "robot_table", "robots_dir"]
+__all__ = [
+    "LEGS",
+    "ROBOTS",
+    "TRUNK_OPTIONS",
+    "load_robot",
+    "reduce_robot",
+    "robot_table",
+    "robots_dir",
+]
 
 ROBOTS = ("human", "bolt")
 TRUNK_OPTIONS = ("drop", "lump")
@@ -127,21 +138,153 @@ def robot_table(name: str, trunk: str = "drop", leg: str = "left") -> LegTable:
     _check(leg, LEGS, "leg")
     spec = _SPECS[name]
     model = pin.buildModelFromUrdf(str(robots_dir() / spec.urdf))
-    side = spec.sides[LEGS.index(leg)]
-    keep = [model.getJointId(j.format(side)) for j in spec.chain]
+    side, other = spec.sides[LEGS.index(leg)], spec.sides[1 - LEGS.index(leg)]
+    return reduce_robot(
+        model,
+        [j.format(side) for j in spec.chain],
+        [j.format(other) for j in spec.chain],
+        trunk,
+        end_frame=spec.contact_frame.format(side),
+        sole_depth=spec.sole_depth,
+        name=f"{name}_{trunk}",
+    )
+
+
+def load_robot(path: str | Path) -> pin.Model:
+    """A whole robot's URDF as a Pinocchio model, root link fixed (raises ModelError)."""
+    from .files import read_input
+    from .model_class import _captured_stderr
+
+    xml = read_input(path, "URDF", ModelError)
+    try:
+        with _captured_stderr() as said:
+            model = pin.buildModelFromXML(xml)
+    except (RuntimeError, ValueError) as exc:
+        words = " ".join(" ".join(said).split())[:200]
+        raise ModelError(f"{path}: not a URDF Pinocchio can read ({exc}; {words})") from None
+    return model
+
+
+def _joint_ids(model: pin.Model, names: Sequence[str], option: str) -> list[int]:
+    """The ids of a leg's hip pitch, knee (and ankle pitch) joints, a serial chain."""
+    if not 2 <= len(names) <= 3:
+        raise InputError(f"{option}: expected HIP,KNEE[,ANKLE] joint names, got {len(names)}")
+    revolute = [str(model.names[j]) for j in range(1, model.njoints) if model.joints[j].nv == 1]
+    ids = []
+    for name in names:
+        if name not in revolute:
+            raise InputError(
+                f"{option}: no revolute joint {name!r} in the URDF; its revolute joints: "
+                f"{', '.join(revolute[:40])}{' ...' if len(revolute) > 40 else ''}"
+            )
+        ids.append(model.getJointId(name))
+    for upper, lower in itertools.pairwise(ids):
+        chain, j = [], lower
+        while j > 0:
+            chain.append(j)
+            j = model.parents[j]
+        if upper not in chain:
+            raise InputError(
+                f"{option}: {model.names[lower]!r} does not hang below {model.names[upper]!r}; "
+                "a leg is a serial chain hip -> knee -> ankle"
+            )
+    return ids
+
+
+def _posture(model: pin.Model, posture: Mapping[str, float] | None) -> np.ndarray:
+    """The configuration the other joints are locked at: zero, or ``posture`` [rad]."""
+    q = pin.neutral(model)
+    for name, value in (posture or {}).items():
+        if not model.existJointName(name) or model.joints[model.getJointId(name)].nq != 1:
+            raise InputError(f"--posture: no one-angle joint {name!r} in the URDF")
+        if not (np.isfinite(value) and abs(value) <= 2 * np.pi):
+            raise InputError(f"--posture: {name}={value} is not an angle in [-2 pi, 2 pi]")
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    return q
+
+
+def _lowest_frame(model: pin.Model, data: pin.Data, joints: set[int], down: np.ndarray) -> str:
+    """The frame attached to ``joints`` farthest along ``down`` (the sole, a foot's tip)."""
+    frames = [f for f in model.frames if f.parentJoint in joints]
+    return str(
+        max(frames, key=lambda f: data.oMf[model.getFrameId(f.name)].translation @ down).name
+    )
+
+
+def reduce_robot(
+    model: pin.Model,
+    leg: Sequence[str],
+    other_leg: Sequence[str] | None = None,
+    trunk: str = "drop",
+    posture: Mapping[str, float] | None = None,
+    end_frame: str | None = None,
+    sole_depth: float | None = None,
+    name: str = "robot",
+    axis_tolerance: float = AXIS_TOLERANCE,
+) -> LegTable:
+    """The sagittal 4-link table of a whole robot's leg (see the module docstring).
+
+    Args:
+        model: The robot (:func:`load_robot`).
+        leg: Hip pitch, knee and (optionally) ankle pitch joint names of the leg measured.
+        other_leg: The other leg's, for the trunk's mass (without it the other leg is
+            taken to weigh what this one does).
+        trunk: "drop" or "lump" (see :func:`robot_table`).
+        posture: Angles [rad] of the locked joints by name (default 0: the URDF's zero).
+        end_frame: The frame the shank ends at (default: the ankle joint, else the
+            lowest frame below the knee); the contact point is ``sole_depth`` [m] below
+            it along the leg (default: down to the lowest frame below the knee).
+        name: The table's (and the reduced URDF's) name.
+        axis_tolerance: Largest angle [rad] between the leg joints' axes.
+
+    Raises:
+        InputError: for joint names not in the model, a leg that is not a serial chain or
+            whose joints do not turn about one axis, a bad posture or trunk option.
+    """
+    _check(trunk, TRUNK_OPTIONS, "trunk option")
+    keep = _joint_ids(model, leg, "--leg")
+    others = _joint_ids(model, other_leg, "--other-leg") if other_leg else None
+    q0 = _posture(model, posture)
     lock = [j for j in range(1, model.njoints) if j not in keep]
-    reduced = pin.buildReducedModel(model, lock, pin.neutral(model))
+    reduced = pin.buildReducedModel(model, lock, q0)
     data = reduced.createData()
     q = pin.neutral(reduced)
+    for k, j in enumerate(keep):  # the kept joints at the posture's angles too
+        q[reduced.joints[k + 1].idx_q] = q0[model.joints[j].idx_q]
     pin.forwardKinematics(reduced, data, q)
     pin.updateFramePlacements(reduced, data)
     pin.computeJointJacobians(reduced, data, q)
     hip, knee = 1, 2  # the kept joints, in chain order
-    axis = pin.getJointJacobian(reduced, data, hip, pin.WORLD)[3:, reduced.joints[hip].idx_v]
+    axes = [
+        pin.getJointJacobian(reduced, data, j, pin.WORLD)[3:, reduced.joints[j].idx_v]
+        for j in range(1, reduced.njoints)
+    ]
+    axis = axes[0]
+    for j, other in enumerate(axes[1:], start=2):
+        angle = float(np.arcsin(min(1.0, float(np.linalg.norm(np.cross(axis, other))))))
+        if angle > axis_tolerance:
+            raise InputError(
+                f"--leg: joint {reduced.names[j]!r} turns about {np.round(other, 6).tolist()}, "
+                f"not parallel to {reduced.names[1]!r}'s {np.round(axis, 6).tolist()} "
+                f"({angle:.3g} rad, over the tolerance {axis_tolerance:g} rad; --axis-tolerance "
+                "accepts more): a sagittal leg's joints turn about one axis"
+            )
+    plane = np.eye(3) - np.outer(axis, axis)
     p_hip, p_knee = data.oMi[hip].translation, data.oMi[knee].translation
-    ankle = data.oMf[reduced.getFrameId(spec.contact_frame.format(side))].translation
-    down = (np.eye(3) - np.outer(axis, axis)) @ (ankle - p_hip)
-    contact = ankle + spec.sole_depth * down / np.linalg.norm(down)
+    below = set(range(knee, reduced.njoints))
+    if end_frame is None:
+        end = data.oMi[3].translation if len(keep) == 3 else None
+    else:
+        if not reduced.existFrame(end_frame):
+            raise InputError(f"no frame {end_frame!r} in the URDF")
+        end = data.oMf[reduced.getFrameId(end_frame)].translation
+    down = plane @ ((end if end is not None else p_knee) - p_hip)
+    down /= np.linalg.norm(down)
+    lowest = data.oMf[reduced.getFrameId(_lowest_frame(reduced, data, below, down))].translation
+    if end is None:
+        end = lowest
+    depth = max(0.0, float((lowest - end) @ down)) if sole_depth is None else sole_depth
+    contact = end + depth * down
     world = [data.oMi[j].act(reduced.inertias[j]) for j in range(reduced.njoints)]
     thigh = _segment(world[hip], p_hip, p_knee, axis)
     shank = _segment(sum(world[knee + 1 :], world[knee]), p_knee, contact, axis)
@@ -150,6 +293,6 @@ def robot_table(name: str, trunk: str = "drop", leg: str = "left") -> LegTable:
         subtree = model.createData()
         pin.computeSubtreeMasses(model, subtree)
         total = sum(inertia.mass for inertia in model.inertias)  # the root link is on joint 0
-        legs = sum(subtree.mass[model.getJointId(spec.chain[0].format(s))] for s in spec.sides)
-        hip_mass = float(total - legs)
-    return LegTable(f"{name}_{trunk}", thigh, shank, hip_mass)
+        mine = subtree.mass[keep[0]]
+        hip_mass = float(total - mine - (subtree.mass[others[0]] if others else mine))
+    return LegTable(name, thigh, shank, hip_mass)

@@ -9,7 +9,9 @@ full (unreduced) model.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import astuple
 from functools import cache
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -21,6 +23,8 @@ import yourdfpy
 from pinbiped import Biped, InputError
 from pinbiped.robots import ROBOTS, robot_table, robots_dir
 from pinbiped.urdf import LegTable, biped_urdf, describe
+
+from .conftest import run_command
 
 URDFS = {  # the file and its root link
     "human": ("human_description/robots/human.urdf", "middle_pelvis"),
@@ -225,3 +229,128 @@ def test_bad_options_raise_input_error(args: tuple[str, ...], accepted: str) -> 
     with pytest.raises(InputError, match=accepted) as info:
         robot_table(*args)
     assert "\n" not in str(info.value)
+
+
+# -- any biped URDF, reduced (pinbiped.robots.reduce_robot, optimize --urdf ... --leg) --------
+
+_WHOLE = {  # example-robot-data's bipeds and humanoids: URDF, left and right sagittal legs
+    "talos": (
+        "talos_data/robots/talos_reduced.urdf",
+        "leg_left_3_joint,leg_left_4_joint,leg_left_5_joint",
+        "leg_right_3_joint,leg_right_4_joint,leg_right_5_joint",
+    ),
+    "romeo": (
+        "romeo_description/urdf/romeo_small.urdf",
+        "LHipPitch,LKneePitch,LAnklePitch",
+        "RHipPitch,RKneePitch,RAnklePitch",
+    ),
+    "g1": (
+        "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+        "left_hip_pitch_joint,left_knee_joint,left_ankle_pitch_joint",
+        "right_hip_pitch_joint,right_knee_joint,right_ankle_pitch_joint",
+    ),
+}
+
+
+def _whole(name: str) -> tuple[pin.Model, list[str], list[str]]:
+    from pinbiped.robots import load_robot
+
+    path, left, right = _WHOLE[name]
+    return load_robot(robots_dir() / path), left.split(","), right.split(",")
+
+
+@pytest.mark.parametrize(
+    ("name", "leg", "other", "depth"),
+    [
+        (
+            "human",
+            "left_hip_Z,left_knee_Z,left_ankle_Z",
+            "right_hip_Z,right_knee_Z,right_ankle_Z",
+            0.0765,
+        ),
+        ("bolt", "FL_HFE,FL_KFE", "FR_HFE,FR_KFE", 0.016),
+    ],
+)
+@pytest.mark.parametrize("trunk", ["drop", "lump"])
+def test_the_stored_robots_reduce_the_same_from_their_files(
+    name: str, leg: str, other: str, depth: float, trunk: str
+) -> None:
+    """--robot is the general reduction with stored joint names: from the URDF file with
+    the same names (and sole depth) the table is the same to rounding."""
+    from pinbiped.robots import _SPECS, load_robot, reduce_robot
+
+    model = load_robot(robots_dir() / _SPECS[name].urdf)
+    table = reduce_robot(model, leg.split(","), other.split(","), trunk, sole_depth=depth)
+    stored = robot_table(name, trunk)
+    for seg in ("thigh", "shank"):
+        np.testing.assert_allclose(
+            astuple(getattr(table, seg)), astuple(getattr(stored, seg)), rtol=1e-12, atol=1e-15
+        )
+    assert table.hip_mass == pytest.approx(stored.hip_mass, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(_WHOLE))
+def test_a_whole_robot_reduces_to_its_own_masses_and_lengths(name: str) -> None:
+    """Independent checks on the reduction of robots --robot does not know: the legs and the
+    lumped trunk add up to the URDF's mass; the thigh is the hip-knee distance in the
+    plane normal to the hip axis; the legs are mirror images to 1e-6."""
+    from pinbiped.robots import reduce_robot
+
+    model, left, right = _whole(name)
+    lump = reduce_robot(model, left, right, "lump")
+    total = sum(inertia.mass for inertia in model.inertias)
+    legs = 2 * (lump.thigh.mass + lump.shank.mass)
+    assert legs + lump.hip_mass == pytest.approx(total, rel=1e-12)
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    hip, knee = (data.oMi[model.getJointId(j)] for j in left[:2])
+    kind = model.joints[model.getJointId(left[0])].shortname()  # JointModelR{X,Y,Z}
+    axis = hip.rotation @ np.eye(3)["XYZ".index(kind[-1])]
+    d = knee.translation - hip.translation
+    assert lump.thigh.length == pytest.approx(np.linalg.norm(d - (d @ axis) * axis), rel=1e-12)
+    mirror = reduce_robot(model, right, left, "lump")
+    for seg in ("thigh", "shank"):
+        np.testing.assert_allclose(
+            astuple(getattr(mirror, seg)), astuple(getattr(lump, seg)), rtol=1e-6, atol=1e-9
+        )
+    Biped(biped_urdf(lump))  # in the model class
+
+
+def test_the_cli_reduces_a_whole_robot_and_refuses_bad_legs(tmp_path: Path) -> None:
+    path, left, right = _WHOLE["talos"]
+    urdf = str(robots_dir() / path)
+    done = run_command(
+        "optimize",
+        "--urdf",
+        urdf,
+        "--leg",
+        left,
+        "--other-leg",
+        right,
+        "--trunk",
+        "lump",
+        "--step-length",
+        "0.5",
+        "--max-iterations",
+        "20",
+        "--out",
+        "o",
+        cwd=tmp_path,
+    )
+    assert done.returncode in (0, 1), done.stderr
+    assert done.stdout.startswith("model talos_lump\n")
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["gait.json", "talos_lump.urdf"]
+    bad = {
+        "--leg leg_left_3_joint,nope": "no revolute joint 'nope' in the URDF",
+        "--leg leg_left_4_joint,leg_left_3_joint": "does not hang below 'leg_left_4_joint'",
+        "--leg leg_left_2_joint,leg_left_4_joint": "not parallel to 'leg_left_2_joint''s",
+        "--leg a": "expected HIP,KNEE[,ANKLE] joint names, got 1",
+        f"--leg {left} --posture nope=1": "--posture: no one-angle joint 'nope'",
+        f"--leg {left} --posture leg_right_1_joint=x": "expected JOINT=RADIANS",
+        f"--other-leg {right}": "--other-leg is for --leg",
+    }
+    for args, words in bad.items():
+        proc = run_command("optimize", "--urdf", urdf, *args.split(), "--out", "x", cwd=tmp_path)
+        assert proc.returncode == 2 and words in proc.stderr, (args, proc.stderr)
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not (tmp_path / "x").exists()
