@@ -48,7 +48,7 @@ import numpy as np
 
 from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
 from pinbiped.adjustments import Tolerances
-from pinbiped.robots import robot_table
+from pinbiped.robots import robot_table, robots_dir
 from pinbiped.simulate import confirm_plan
 from pinbiped.solver import solve_best
 from pinbiped.urdf import biped_urdf
@@ -670,6 +670,54 @@ TABLES = (
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
 )
+
+
+@dataclass(frozen=True)
+class Snippet:
+    """Text between ``<!-- snippet: NAME -->`` and ``<!-- /snippet -->`` that ``compute``
+    returns (compared line by line as an output block)."""
+
+    name: str
+    doc: str
+    compute: Callable[[], str]
+
+
+def _talos() -> str:
+    """The Talos reduction of README's "Your robot's URDF"."""
+    from pinbiped.robots import load_robot, reduce_robot
+    from pinbiped.urdf import describe
+
+    model = load_robot(robots_dir() / "talos_data" / "robots" / "talos_reduced.urdf")
+    legs = [[f"leg_{side}_{k}_joint" for k in (3, 4, 5)] for side in ("left", "right")]
+    table = reduce_robot(model, legs[0], legs[1], "lump", name="talos_lump")
+    return "```\n" + describe(table) + "\n```\n"
+
+
+SNIPPETS = (Snippet("talos", "README.md", _talos),)
+
+
+def check_snippet(doc: str, snippet: Snippet) -> tuple[str, list[str]]:
+    """The doc with the snippet rewritten, and the lines that differ."""
+    head, tail = f"<!-- snippet: {snippet.name} -->\n", "<!-- /snippet -->"
+    start = doc.find(head)
+    if start < 0:
+        return doc, [f"{snippet.doc}: no <!-- snippet: {snippet.name} --> block"]
+    body = start + len(head)
+    end = doc.index(tail, body)
+    new = snippet.compute()
+    old_lines, new_lines = doc[body:end].splitlines(), new.splitlines()
+    problems = [
+        f"{snippet.doc} [{snippet.name}]: doc {a!r}\n    now {b!r}"
+        for a, b in zip(old_lines, new_lines, strict=False)
+        if not _lines_agree(a, b)
+    ]
+    if len(old_lines) != len(new_lines):
+        problems.append(
+            f"{snippet.doc} [{snippet.name}]: {len(old_lines)} lines, {len(new_lines)} now"
+        )
+    return (doc[:body] + new + doc[end:] if problems else doc), problems
+
+
 REPRODUCTION = "docs/REPRODUCTION.md"  # written whole by examples/reproduce_paper.py
 _SECONDS_HEADER = re.compile(r"\[s\]|^s |seconds|\bratio\b")  # time columns, not compared
 
@@ -882,6 +930,10 @@ def main(argv: list[str] | None = None) -> int:
                     doc(block.doc), block, run_block(block, Path(tmp))
                 )
                 problems += found
+    for snippet in SNIPPETS:
+        if only is None or snippet.name in only:
+            docs[snippet.doc], found = check_snippet(doc(snippet.doc), snippet)
+            problems += found
     if only is None or "reproduction" in only:
         docs[REPRODUCTION], found = check_generated(doc(REPRODUCTION), REPRODUCTION)
         problems += found
