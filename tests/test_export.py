@@ -1,0 +1,134 @@
+"""The gait exported as joint trajectories: checked by forward kinematics of the URDF itself."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pinbiped import Gait
+
+from .conftest import run_command
+
+
+@pytest.fixture(scope="module", params=["none", "stance"])
+def solved(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("gait")
+    done = run_command(
+        "optimize",
+        "--lock-knee",
+        request.param,
+        "--slope",
+        "2",
+        "--out",
+        str(out),
+        "--quiet",
+        cwd=out,
+    )
+    assert done.returncode == 0, done.stderr
+    return out / "gait.json"
+
+
+def _angles(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Absolute link angles (from +z toward +x) from the joint and toe positions."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    points = [data.oMi[j].translation for j in range(1, 5)]
+    points.append(data.oMf[model.getFrameId("swing_toe")].translation)
+    d = np.diff(np.array(points), axis=0)
+    return np.arctan2(d[:, 0], d[:, 2])
+
+
+def test_exported_angles_and_torques_are_the_urdfs_own(solved: Path, tmp_path: Path) -> None:
+    """The URDF loaded by Pinocchio alone, at the exported joint angles, puts the links at
+    the gait's angles, sample for sample, every step; RNEA there gives the exported
+    torques; the stance leg alternates and the foot moves one step along the slope."""
+    gait = Gait.read(solved)
+    period = gait.problem["period"]
+    rate = 120 / period  # the export's samples fall on the gait file's 121 sample times
+    out = tmp_path / "traj.npz"
+    done = run_command(
+        "export",
+        str(solved),
+        "--steps",
+        "3",
+        "--rate",
+        repr(rate),
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    cols = dict(np.load(out))
+    names = [str(n) for n in cols["joint_names"]]
+    assert names == ["stance_ankle", "stance_knee", "hip", "swing_knee"]
+    assert len(cols["t"]) == 3 * 120 + 1
+    model = pin.buildModelFromUrdf(gait.model["urdf"])
+    data = model.createData()
+    theta = np.array(gait.samples["theta"])
+    for n in range(0, len(cols["t"]), 7):
+        q = np.array([cols[f"q_{j}"][n] for j in names])
+        dq = np.array([cols[f"dq_{j}"][n] for j in names])
+        ddq = np.array([cols[f"ddq_{j}"][n] for j in names])
+        k = n % 120 if n < len(cols["t"]) - 1 else 120
+        wrapped = np.angle(np.exp(1j * (_angles(model, q) - theta[k])))
+        np.testing.assert_allclose(wrapped, 0.0, atol=1e-9, err_msg=f"sample {n}")
+        tau = pin.rnea(model, data, q, dq, ddq)
+        np.testing.assert_allclose(tau, [cols[f"tau_{j}"][n] for j in names], atol=1e-9)
+    np.testing.assert_array_equal(cols["stance_leg"][[0, 119, 120, 240, 360]], [0, 0, 1, 0, 0])
+    slope, step = gait.problem["slope"], gait.problem["step_length"]
+    np.testing.assert_allclose(
+        [cols["stance_foot_x"][240], cols["stance_foot_z"][240]],
+        [2 * step * np.cos(slope), -2 * step * np.sin(slope)],
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(cols["touchdown_times"], period * np.arange(1, 4), rtol=1e-15)
+
+
+def test_csv_holds_the_same_columns(solved: Path, tmp_path: Path) -> None:
+    out = tmp_path / "traj.csv"
+    assert (
+        run_command(
+            "export", str(solved), "--rate", "200", "--out", str(out), cwd=tmp_path
+        ).returncode
+        == 0
+    )
+    npz = tmp_path / "traj.npz"
+    assert (
+        run_command(
+            "export", str(solved), "--rate", "200", "--out", str(npz), cwd=tmp_path
+        ).returncode
+        == 0
+    )
+    cols = dict(np.load(npz))
+    with out.open() as fh:
+        rows = list(csv.reader(fh))
+    header, body = rows[0], np.array(rows[1:], dtype=float)
+    for k, name in enumerate(header):
+        np.testing.assert_array_equal(body[:, k], cols[name].astype(float), err_msg=name)
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--steps", "0"], "--steps must be an integer in 1..10000"),
+        (["--rate", "0"], "--rate must be in (0, 100000] Hz"),
+        (["--rate", "nan"], "--rate must be in"),
+        (["--steps", "10000", "--rate", "100000"], "samples (10000 steps at 100000 Hz): over"),
+        (["--out", "{gait}"], "--out is the gait file itself"),
+        (["--format", "xlsx"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(
+    solved: Path, tmp_path: Path, args: list[str], words: str
+) -> None:
+    argv = [a.format(gait=solved) for a in args]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "x.csv")]
+    proc = run_command("export", str(solved), *argv, cwd=tmp_path)
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
