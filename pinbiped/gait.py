@@ -351,7 +351,7 @@ def _model_dict(biped: Biped, urdf: str) -> dict[str, Any]:
         "links": [asdict(link) for link in biped.links],
         "tolerances": biped.tolerances.as_dict(),
         "adjustments": [a.as_dict() for a in biped.adjustments],
-    }
+    } | ({"reduced_from": biped.reduction} if biped.reduction is not None else {})
 
 
 def _problem_dict(opt: GaitOptions) -> dict[str, Any]:

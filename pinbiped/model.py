@@ -100,6 +100,7 @@ class Biped:
         self.source = source
         self.tolerances = tolerances or Tolerances()
         robot = parse_urdf(urdf_xml, source)
+        self.reduction = robot.reduction  # where a reduced robot's URDF came from, or None
         self.model, self.impact_model = build_models(urdf_xml, source)
         masses = robot.masses()
         check_model_numbers(self.model, sum(masses.values()), source)

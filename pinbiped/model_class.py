@@ -26,6 +26,7 @@ import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -90,6 +91,7 @@ class UrdfRobot:
     name: str
     links: list[UrdfLink]
     joints: list[UrdfJoint]
+    reduction: dict[str, Any] | None = None  # a reduced robot's origin (pinbiped.urdf)
 
     def masses(self) -> dict[str, float]:
         """Each link's own mass [kg] (0 without an ``<inertial>``)."""
@@ -185,7 +187,22 @@ def _read_robot(root: etree._Element, source: str) -> UrdfRobot:
     joints = [_read_joint(element, source) for element in root.findall("joint")]
     for material in root.findall("material"):
         _check_material(material, source)
-    return UrdfRobot(name, links, joints)
+    return UrdfRobot(name, links, joints, _reduction(root, source))
+
+
+def _reduction(root: etree._Element, source: str) -> dict[str, Any] | None:
+    """The ``<!-- pinbiped-reduction: {JSON} -->`` comment of a reduced robot, if any."""
+    from .files import load_json
+    from .urdf import REDUCTION_TAG
+
+    for item in root:
+        text = item.text or "" if item.tag is etree.Comment else ""
+        if text.strip().startswith(REDUCTION_TAG):
+            doc = load_json(text.strip()[len(REDUCTION_TAG) :], f"{source}: {REDUCTION_TAG}")
+            if not isinstance(doc, dict):
+                raise ModelError(f"{source}: its {REDUCTION_TAG} comment is not a JSON object")
+            return doc
+    return None
 
 
 def _name(element: etree._Element, source: str) -> str:

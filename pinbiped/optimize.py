@@ -188,7 +188,7 @@ def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None, list[Adjustm
     if args.urdf is not None and args.robot is not None:
         raise InputError("give --urdf or --robot, not both")
     from .adjustments import average_legs
-    from .robots import load_robot, reduce_robot, robot_table
+    from .robots import load_robot, reduce_robot, reduction, robot_table, stored_reduction
     from .urdf import biped_urdf, describe
 
     trunk = args.trunk or "drop"
@@ -197,6 +197,7 @@ def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None, list[Adjustm
         if args.leg is not None:
             raise InputError("--leg is for a whole robot's --urdf (--robot knows its legs)")
         table = robot_table(args.robot, trunk)
+        origin = stored_reduction(args.robot, trunk)
     else:
         if args.urdf is None:
             raise InputError("--leg reduces a whole robot given by --urdf")
@@ -211,9 +212,10 @@ def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None, list[Adjustm
         if other is not None:
             mirror = reduce_robot(model, other, leg, *options)
             table, made = average_legs(table, mirror, limits, args.urdf)
+        origin = reduction(args.urdf, leg, other, trunk, posture, None, args.sole_depth)
     if not args.quiet:
         print(describe(table))
-    return str(args.out / f"{table.name}.urdf"), biped_urdf(table), made
+    return str(args.out / f"{table.name}.urdf"), biped_urdf(table, origin), made
 
 
 def _word(text: str) -> str:

@@ -39,6 +39,7 @@ import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -51,10 +52,15 @@ __all__ = [
     "LEGS",
     "ROBOTS",
     "TRUNK_OPTIONS",
+    "SagittalLeg",
     "load_robot",
     "reduce_robot",
+    "reduction",
     "robot_table",
+    "robot_urdf",
     "robots_dir",
+    "sagittal_leg",
+    "stored_reduction",
 ]
 
 ROBOTS = ("human", "bolt")
@@ -150,6 +156,56 @@ def robot_table(name: str, trunk: str = "drop", leg: str = "left") -> LegTable:
     )
 
 
+_STORED = "example-robot-data:"  # a robot URDF named relative to robots_dir()
+
+
+def reduction(
+    urdf: str,
+    leg: Sequence[str],
+    other_leg: Sequence[str] | None,
+    trunk: str,
+    posture: Mapping[str, float] | None = None,
+    end_frame: str | None = None,
+    sole_depth: float | None = None,
+    other_end_frame: str | None = None,
+) -> dict[str, Any]:
+    """Where a reduced model came from, as its URDF and gait.json record it
+    (``model.reduced_from``): the whole robot's URDF, the two legs' joints, the trunk
+    option, the locked joints' posture [rad] and the sole (each leg's end frame)."""
+    return {
+        "other_end_frame": other_end_frame,
+        "urdf": urdf,
+        "leg": list(leg),
+        "other_leg": list(other_leg) if other_leg else None,
+        "trunk": trunk,
+        "posture": dict(posture or {}),
+        "end_frame": end_frame,
+        "sole_depth": sole_depth,
+    }
+
+
+def stored_reduction(name: str, trunk: str = "drop", leg: str = "left") -> dict[str, Any]:
+    """:func:`reduction` of :func:`robot_table`'s model."""
+    spec = _SPECS[name]
+    side, other = spec.sides[LEGS.index(leg)], spec.sides[1 - LEGS.index(leg)]
+    return reduction(
+        _STORED + spec.urdf,
+        [j.format(side) for j in spec.chain],
+        [j.format(other) for j in spec.chain],
+        trunk,
+        end_frame=spec.contact_frame.format(side),
+        sole_depth=spec.sole_depth,
+        other_end_frame=spec.contact_frame.format(other),
+    )
+
+
+def robot_urdf(recorded: str) -> Path:
+    """The whole robot's URDF named by a reduction (``example-robot-data:`` or a path)."""
+    if recorded.startswith(_STORED):
+        return robots_dir() / recorded[len(_STORED) :]
+    return Path(recorded)
+
+
 def load_robot(path: str | Path) -> pin.Model:
     """A whole robot's URDF as a Pinocchio model, root link fixed (raises ModelError)."""
     from .files import read_input
@@ -211,39 +267,43 @@ def _lowest_frame(model: pin.Model, data: pin.Data, joints: set[int], down: np.n
     )
 
 
-def reduce_robot(
+@dataclass(frozen=True)
+class SagittalLeg:
+    """One leg of a whole robot at its posture, in the robot's root frame: the reduced
+    model (the leg's joints only) and its data there, the joints' axes, the hip, knee and
+    contact points [m], and the robot's configuration (the posture)."""
+
+    reduced: pin.Model
+    data: pin.Data
+    axes: list[np.ndarray]
+    hip: np.ndarray
+    knee: np.ndarray
+    contact: np.ndarray
+    q0: np.ndarray
+
+
+def sagittal_leg(
     model: pin.Model,
     leg: Sequence[str],
-    other_leg: Sequence[str] | None = None,
-    trunk: str = "drop",
     posture: Mapping[str, float] | None = None,
     end_frame: str | None = None,
     sole_depth: float | None = None,
-    name: str = "robot",
     axis_tolerance: float = AXIS_TOLERANCE,
-) -> LegTable:
-    """The sagittal 4-link table of a whole robot's leg (see the module docstring).
+) -> SagittalLeg:
+    """The leg named ``leg`` (hip, knee[, ankle]) as :func:`reduce_robot` measures it."""
+    return _leg(
+        model, _joint_ids(model, leg, "--leg"), posture, end_frame, sole_depth, axis_tolerance
+    )
 
-    Args:
-        model: The robot (:func:`load_robot`).
-        leg: Hip pitch, knee and (optionally) ankle pitch joint names of the leg measured.
-        other_leg: The other leg's, for the trunk's mass (without it the other leg is
-            taken to weigh what this one does).
-        trunk: "drop" or "lump" (see :func:`robot_table`).
-        posture: Angles [rad] of the locked joints by name (default 0: the URDF's zero).
-        end_frame: The frame the shank ends at (default: the ankle joint, else the
-            lowest frame below the knee); the contact point is ``sole_depth`` [m] below
-            it along the leg (default: down to the lowest frame below the knee).
-        name: The table's (and the reduced URDF's) name.
-        axis_tolerance: Largest angle [rad] between the leg joints' axes.
 
-    Raises:
-        InputError: for joint names not in the model, a leg that is not a serial chain or
-            whose joints do not turn about one axis, a bad posture or trunk option.
-    """
-    _check(trunk, TRUNK_OPTIONS, "trunk option")
-    keep = _joint_ids(model, leg, "--leg")
-    others = _joint_ids(model, other_leg, "--other-leg") if other_leg else None
+def _leg(
+    model: pin.Model,
+    keep: list[int],
+    posture: Mapping[str, float] | None,
+    end_frame: str | None,
+    sole_depth: float | None,
+    axis_tolerance: float,
+) -> SagittalLeg:
     q0 = _posture(model, posture)
     lock = [j for j in range(1, model.njoints) if j not in keep]
     reduced = pin.buildReducedModel(model, lock, q0)
@@ -285,6 +345,46 @@ def reduce_robot(
         end = lowest
     depth = max(0.0, float((lowest - end) @ down)) if sole_depth is None else sole_depth
     contact = end + depth * down
+    return SagittalLeg(reduced, data, axes, p_hip, p_knee, contact, q0)
+
+
+def reduce_robot(
+    model: pin.Model,
+    leg: Sequence[str],
+    other_leg: Sequence[str] | None = None,
+    trunk: str = "drop",
+    posture: Mapping[str, float] | None = None,
+    end_frame: str | None = None,
+    sole_depth: float | None = None,
+    name: str = "robot",
+    axis_tolerance: float = AXIS_TOLERANCE,
+) -> LegTable:
+    """The sagittal 4-link table of a whole robot's leg (see the module docstring).
+
+    Args:
+        model: The robot (:func:`load_robot`).
+        leg: Hip pitch, knee and (optionally) ankle pitch joint names of the leg measured.
+        other_leg: The other leg's, for the trunk's mass (without it the other leg is
+            taken to weigh what this one does).
+        trunk: "drop" or "lump" (see :func:`robot_table`).
+        posture: Angles [rad] of the locked joints by name (default 0: the URDF's zero).
+        end_frame: The frame the shank ends at (default: the ankle joint, else the
+            lowest frame below the knee); the contact point is ``sole_depth`` [m] below
+            it along the leg (default: down to the lowest frame below the knee).
+        name: The table's (and the reduced URDF's) name.
+        axis_tolerance: Largest angle [rad] between the leg joints' axes.
+
+    Raises:
+        InputError: for joint names not in the model, a leg that is not a serial chain or
+            whose joints do not turn about one axis, a bad posture or trunk option.
+    """
+    _check(trunk, TRUNK_OPTIONS, "trunk option")
+    keep = _joint_ids(model, leg, "--leg")
+    others = _joint_ids(model, other_leg, "--other-leg") if other_leg else None
+    leg_ = _leg(model, keep, posture, end_frame, sole_depth, axis_tolerance)
+    reduced, data, axis = leg_.reduced, leg_.data, leg_.axes[0]
+    hip, knee = 1, 2  # the kept joints, in chain order
+    p_hip, p_knee, contact = leg_.hip, leg_.knee, leg_.contact
     world = [data.oMi[j].act(reduced.inertias[j]) for j in range(reduced.njoints)]
     thigh = _segment(world[hip], p_hip, p_knee, axis)
     shank = _segment(sum(world[knee + 1 :], world[knee]), p_knee, contact, axis)

@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # yourdfpy (trimesh, networkx: ~1 s) is imported when a URDF 
 
 __all__ = [
     "PRESETS",
+    "REDUCTION_TAG",
     "TABLE1",
     "TABLE1_ROD",
     "LegTable",
@@ -251,8 +252,18 @@ def _revolute(name: str, parent: str, child: str, origin: np.ndarray) -> Joint:
     )
 
 
-def biped_urdf(table: LegTable) -> str:
-    """The URDF text of the 4-link biped described by ``table``."""
+REDUCTION_TAG = "pinbiped-reduction:"  # a comment of a reduced robot's URDF: its origin
+
+
+def biped_urdf(table: LegTable, reduction: Mapping[str, Any] | None = None) -> str:
+    """The URDF text of the 4-link biped described by ``table``.
+
+    ``reduction``: where the table was reduced from (:func:`pinbiped.robots.reduction`),
+    kept in the URDF as a comment ``<!-- pinbiped-reduction: {JSON} -->`` for the
+    export and the viewer.
+    """
+    import json
+
     from lxml import etree
 
     with held_signals():  # see pinbiped._startup: trimesh, under yourdfpy
@@ -303,6 +314,9 @@ def biped_urdf(table: LegTable) -> str:
     materials = [stance, swing]
     robot = Robot(name=table.name, links=links, joints=joints, materials=materials)
     tree = URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml()
+    if reduction is not None:
+        said = json.dumps(dict(reduction), sort_keys=True).replace("--", "-\\u002d")  # XML
+        tree.getroot().insert(0, etree.Comment(f" {REDUCTION_TAG} {said} "))
     # yourdfpy's write_xml_string drops its keyword arguments: pretty-print here.
     return etree.tostring(tree, pretty_print=True, xml_declaration=True, encoding="UTF-8").decode()
 

@@ -132,3 +132,68 @@ def test_bad_input_is_one_line_and_writes_nothing(
     assert proc.returncode == 2 and words in proc.stderr, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("robot", "up"), [("human", 1), ("bolt", 2)])  # y-up, z-up URDFs
+def test_a_reduced_robot_walks_the_gait_on_its_own_joints(
+    robot: str, up: int, tmp_path: Path
+) -> None:
+    """--robot's gait exported on the whole robot's joints: Pinocchio's forward kinematics
+    of the robot's own URDF (root fixed upright), at the exported angles, puts each leg's
+    knee and sole where the 4-link model has them relative to the hip, in the plane
+    (front = +x of the root, up = its +y or +z), leg by leg as they alternate."""
+    from pinbiped import Biped
+    from pinbiped.robots import load_robot, robot_urdf, sagittal_leg
+
+    extra = ["--period", "0.55", "--step-length", "0.6"] if robot == "human" else []
+    done = run_command("optimize", "--robot", robot, *extra, "--out", "o", "--quiet", cwd=tmp_path)
+    assert done.returncode in (0, 1), done.stderr
+    gait = Gait.read(tmp_path / "o" / "gait.json")
+    period = gait.problem["period"]
+    out = tmp_path / "t.npz"
+    assert (
+        run_command(
+            "export",
+            "o/gait.json",
+            "--steps",
+            "2",
+            "--rate",
+            repr(120 / period),
+            "--out",
+            str(out),
+            cwd=tmp_path,
+        ).returncode
+        == 0
+    )
+    cols = dict(np.load(out))
+    origin = gait.model["reduced_from"]
+    model = load_robot(robot_urdf(origin["urdf"]))
+    data = model.createData()
+    ends = (origin["end_frame"], origin["other_end_frame"])
+    legs = [
+        sagittal_leg(model, names, origin["posture"], end, origin["sole_depth"])
+        for names, end in zip((origin["leg"], origin["other_leg"]), ends, strict=True)
+    ]
+    pin.forwardKinematics(model, data, legs[0].q0)
+    sole = [  # each leg's contact point, fixed in its knee's body
+        data.oMi[model.getJointId(names[1])].actInv(leg.contact)
+        for names, leg in zip((origin["leg"], origin["other_leg"]), legs, strict=True)
+    ]
+    four = Biped.from_urdf(tmp_path / "o" / f"{robot}_drop.urdf")
+    theta = np.array(gait.samples["theta"])
+    plane = [0, up]  # front, up coordinates of the root frame
+    for n in range(0, len(cols["t"]) - 1, 5):
+        q = pin.neutral(model)
+        for j in range(1, model.njoints):
+            if model.joints[j].nq == 1:
+                q[model.joints[j].idx_q] = cols[f"q_{model.names[j]}"][n]
+        pin.forwardKinematics(model, data, q)
+        points = four.points(theta[n % 120])  # ankle, knee, hip, knee, toe (x, z)
+        stance = int(cols["stance_leg"][n])
+        for k, names in enumerate((origin["leg"], origin["other_leg"])):
+            hip = data.oMi[model.getJointId(names[0])].translation
+            knee = data.oMi[model.getJointId(names[1])].translation
+            contact = data.oMi[model.getJointId(names[1])].act(sole[k])
+            want_knee, want_sole = (points[1], points[0]) if k == stance else (points[3], points[4])
+            np.testing.assert_allclose((knee - hip)[plane], want_knee - points[2], atol=1e-9)
+            np.testing.assert_allclose((contact - hip)[plane], want_sole - points[2], atol=1e-9)
