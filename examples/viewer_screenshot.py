@@ -6,6 +6,8 @@ as ``docs/viewer.png``::
 
     python examples/viewer_screenshot.py                  # solves the benchmark first
     python examples/viewer_screenshot.py results/gait.json --out docs/viewer.png
+    python examples/viewer_screenshot.py results/human/gait.json --body robot \
+        --out docs/robot_human.png
 
 Needs Debian's ``chromium`` (or ``--chromium PATH``) and ``pip install playwright``.
 """
@@ -18,7 +20,7 @@ import tempfile
 from pathlib import Path
 
 from pinbiped import Gait, shipped_urdf
-from pinbiped.viewer import CHROMIUM_FLAGS, GaitScene
+from pinbiped.viewer import CHROMIUM_FLAGS, GaitScene, RobotScene
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/lib/chromium/chromium"
@@ -70,11 +72,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=REPO / "docs" / "viewer.png", help="PNG file")
     p.add_argument("--steps", type=int, default=3, help="steps in the walk (3)")
     p.add_argument("--chromium", default=CHROMIUM, help=f"Chromium binary ({CHROMIUM})")
+    p.add_argument(
+        "--body",
+        choices=("model", "robot"),
+        default="model",
+        help="the 4-link model, or the whole robot of a reduced gait with its meshes (model)",
+    )
     args = p.parse_args(argv)
+    kind = RobotScene if args.body == "robot" else GaitScene
     if args.gait is None:
-        scene = GaitScene(benchmark_gait(), steps=args.steps)
+        scene = kind(benchmark_gait(), steps=args.steps)
     else:
-        scene = GaitScene.from_file(args.gait, steps=args.steps)
+        scene = kind.from_file(args.gait, steps=args.steps)
     print(f"wrote {screenshot(scene, args.out, chromium=args.chromium)}")
     return 0
 

@@ -105,74 +105,13 @@ def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, 
 def _robot_columns(
     origin: dict[str, Any], theta: list[np.ndarray], u: np.ndarray, stance: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """The whole robot's joints (a reduced model's ``reduced_from``): each leg's hip,
-    knee and ankle from the 4-link angles, the trunk upright, every other joint at the
-    posture; torques NaN where the model has none (locked joints, the swing ankle)."""
-    from .robots import load_robot, robot_urdf, sagittal_leg
+    """The whole robot's joints (see :class:`pinbiped.robot_motion.RobotMotion`)."""
+    from .robot_motion import RobotMotion
 
-    model = load_robot(robot_urdf(origin["urdf"]))
-    legs = [
-        sagittal_leg(
-            model,
-            names,
-            origin.get("posture"),
-            origin.get("end_frame") if k == 0 else None,
-            origin.get("sole_depth"),
-        )
-        for k, names in enumerate((origin["leg"], origin["other_leg"]))
-    ]
-    axis, front0 = legs[0].axes[0], np.array([1.0, 0.0, 0.0])
-    front = front0 - (front0 @ axis) * axis
-    front /= np.linalg.norm(front)
-    up = np.cross(axis, front)
-    up *= np.sign(up @ (legs[0].hip - legs[0].contact))
-    normal = np.cross(up, front)  # the 4-link model's +y: positive angles turn up to front
-
-    def angle(d: np.ndarray) -> float:
-        return float(np.arctan2(d @ front, d @ up))
-
-    count = len(stance)
-    q0 = legs[0].q0
     out: dict[str, np.ndarray] = {}
-    for j in range(1, model.njoints):
-        if model.joints[j].nq == 1:
-            name = str(model.names[j])
-            out[f"q_{name}"] = np.full(count, q0[model.joints[j].idx_q])
-            out[f"dq_{name}"] = np.zeros(count)
-            out[f"ddq_{name}"] = np.zeros(count)
-            out[f"tau_{name}"] = np.full(count, np.nan)
-    th, dth, ddth = theta
-    for k, names in enumerate((origin["leg"], origin["other_leg"])):
-        leg = legs[k]
-        signs = [float(np.sign(a @ normal)) for a in leg.axes]
-        thigh0, shank0 = angle(leg.knee - leg.hip), angle(leg.contact - leg.knee)
-        stands = stance == k
-        # 4-link angles of this leg's thigh (hip -> knee) and shank (knee -> contact)
-        thigh = [
-            np.where(stands, d[:, 1] + (np.pi if n == 0 else 0), d[:, 2])
-            for n, d in enumerate((th, dth, ddth))
-        ]
-        shank = [
-            np.where(stands, d[:, 0] + (np.pi if n == 0 else 0), d[:, 3])
-            for n, d in enumerate((th, dth, ddth))
-        ]
-        hip_q = [signs[0] * (thigh[0] - thigh0), signs[0] * thigh[1], signs[0] * thigh[2]]
-        hip_q[0] = np.angle(np.exp(1j * hip_q[0]))
-        knee_q = [signs[1] * (shank[0] - thigh[0] - (shank0 - thigh0))]
-        knee_q[0] = np.angle(np.exp(1j * knee_q[0]))
-        knee_q += [signs[1] * (shank[d] - thigh[d]) for d in (1, 2)]
-        torques = {
-            0: signs[0] * np.where(stands, -u[:, 2], u[:, 2]),
-            1: signs[1] * np.where(stands, -u[:, 1], u[:, 3]),
-        }
-        if len(names) == 3:
-            torques[2] = np.where(stands, signs[2] * -u[:, 0], np.nan)
-        for n, name in enumerate(names):
-            if n < 2:
-                values = hip_q if n == 0 else knee_q
-                out[f"q_{name}"] = out[f"q_{name}"] + values[0]
-                out[f"dq_{name}"], out[f"ddq_{name}"] = values[1], values[2]
-            out[f"tau_{name}"] = torques[n]
+    for name, values in RobotMotion(origin).joints(theta, u, stance).items():
+        for prefix, column in zip(("q", "dq", "ddq", "tau"), values, strict=True):
+            out[f"{prefix}_{name}"] = column
     return out
 
 

@@ -171,12 +171,14 @@ def confirm_plan(problem: GaitProblem, x: np.ndarray) -> dict[str, float | None]
 def load_plan(path: str | Path) -> tuple[Plan, Gait]:
     """The planned step of a ``gait.json``: its biped, problem and decision vector.
 
-    The URDF is looked up as recorded, then relative to the gait file's folder.
+    The URDF is looked up as recorded, then relative to the gait file's folder, then by
+    its name in that folder (checked against the gait's links either way).
     """
     gait = Gait.read(path)
     urdf = Path(gait.model["urdf"])
-    if not urdf.is_file() and (Path(path).parent / urdf).is_file():
-        urdf = Path(path).parent / urdf
+    for beside in (Path(path).parent / urdf, Path(path).parent / urdf.name):
+        if not urdf.is_file() and beside.is_file():
+            urdf = beside  # the results folder moved or read from elsewhere
     biped = Biped.from_urdf(urdf, gait.tolerances())
     gait.check_model(biped, urdf)
     problem = GaitProblem(biped, gait.options())

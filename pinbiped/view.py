@@ -25,7 +25,8 @@ import numpy as np
 
 from .cli import Parser, command, html_path, report
 from .errors import InputError, PinbipedError
-from .viewer import DEFAULT_STEPS, GaitScene, meshcat_server
+from .gait import Gait
+from .viewer import DEFAULT_STEPS, GaitScene, RobotScene, meshcat_server
 
 if TYPE_CHECKING:
     import meshcat
@@ -61,7 +62,27 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--urdf", metavar="PATH", help="the biped's URDF (default: the gait's model.urdf)"
     )
+    p.add_argument(
+        "--body",
+        choices=BODIES,
+        default="auto",
+        help="robot: the whole robot a reduced model (--robot, --leg) came from, with its "
+        "meshes; model: the 4-link model; auto: robot if the gait's model says where it "
+        "came from (auto)",
+    )
     return p
+
+
+BODIES = ("auto", "robot", "model")
+
+
+def _scene_class(gait_path: str, body: str) -> type[GaitScene]:
+    if body == "model":
+        return GaitScene
+    if body == "robot":
+        return RobotScene
+    origin = Gait.read(gait_path).model.get("reduced_from")
+    return RobotScene if isinstance(origin, dict) and origin.get("other_leg") else GaitScene
 
 
 MAX_VIEW_STEPS = 1000  # steps in one animation (its size grows with them)
@@ -155,7 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise InputError(f"--steps {steps}: at most {MAX_VIEW_STEPS} steps are shown")
         speed = _positive_float("--speed", args.speed)
         args.html = html_path(args.html, Path(args.gait).with_name("gait.html"), (Path(args.gait),))
-        scene = GaitScene.from_file(args.gait, steps=steps, urdf=args.urdf)
+        scene = _scene_class(args.gait, args.body).from_file(args.gait, steps, urdf=args.urdf)
     except PinbipedError as exc:
         return report("pinbiped.view", exc)
     try:

@@ -56,6 +56,7 @@ __all__ = [
     "DEFAULT_STEPS",
     "REPETITIONS",
     "GaitScene",
+    "RobotScene",
     "Walk",
     "meshcat_server",
     "show_gait",
@@ -261,15 +262,15 @@ class GaitScene:
     def from_file(
         cls, path: str | Path, steps: int = DEFAULT_STEPS, urdf: str | Path | None = None
     ) -> GaitScene:
-        """Read ``gait.json``; a relative model URDF is looked up from the working
-        directory, then from the gait file's folder."""
+        """Read ``gait.json``; its model URDF is looked up as recorded, then relative to the
+        gait file's folder, then by its name in that folder."""
         path = Path(path)
         gait = Gait.read(path)
         if urdf is None:
             given = Path(_model_urdf(gait, path))
-            if not given.is_absolute() and not given.is_file():
-                beside = path.parent / given
-                urdf = beside if beside.is_file() else given
+            if not given.is_file():
+                found = [p for p in (path.parent / given, path.parent / given.name) if p.is_file()]
+                urdf = found[0] if found else given
         return cls(gait, steps=steps, urdf=urdf)
 
     @classmethod
@@ -378,7 +379,7 @@ class GaitScene:
         centre = 0.5 * (s0 + s1) * along - 0.5 * _GROUND_THICKNESS * normal
         ground = vis[f"{self.root}/ground"]
         ground.set_object(
-            mg.Box([s1 - s0, 0.02, _GROUND_THICKNESS]),
+            mg.Box([s1 - s0, self._ground_width(), _GROUND_THICKNESS]),
             mg.MeshLambertMaterial(color=GROUND_COLOR),
         )
         pose = tf.rotation_matrix(slope, [0.0, 1.0, 0.0])
@@ -432,6 +433,10 @@ class GaitScene:
             raise InputError(f"{path}: is a folder, expected an HTML file name")
         return write_text(path, self.html(speed, vis))
 
+    def _ground_width(self) -> float:
+        """Width of the ground strip across the walk [m]: a line under the planar model."""
+        return 0.02
+
     def _extent(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (x, z) of every joint and toe over the walk [m]."""
         pts = np.concatenate([self.joint_points(k) for k in range(len(self.walk.time))])
@@ -456,6 +461,89 @@ class GaitScene:
         vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [0.0, 0.0, float(distance)]
         )
+
+
+class RobotScene(GaitScene):
+    """The gait on the whole robot it was reduced from, with the robot's own meshes.
+
+    A gait solved with ``--robot`` (or ``--leg`` and ``--other-leg``) records where its
+    model came from (``model.reduced_from``); each key frame puts the robot's joints at
+    the 4-link angles (:class:`pinbiped.robot_motion.RobotMotion`: the legs swapped each
+    step, the trunk upright, the other joints at the posture) and its root so that the
+    stance hip is where the 4-link model has it. Poses are Pinocchio's forward
+    kinematics of the robot's visual geometry (its meshes, from example-robot-data or
+    beside its URDF). Same arguments as :class:`GaitScene`.
+
+    Raises:
+        InputError: also if the gait's model is not a reduced robot with both legs known.
+    """
+
+    def __init__(
+        self,
+        gait: Gait,
+        steps: int = DEFAULT_STEPS,
+        urdf: str | Path | None = None,
+        root: str = ROOT,
+    ) -> None:
+        from .robot_motion import RobotMotion
+        from .robots import robots_dir
+
+        super().__init__(gait, steps, urdf, root)
+        origin = self.biped.reduction
+        if not isinstance(origin, dict) or not origin.get("other_leg"):
+            raise InputError(
+                "the gait's model is not a robot reduced with both legs known (--robot, or "
+                "--leg with --other-leg); show the 4-link model (--body model)"
+            )
+        self.motion = RobotMotion(origin)
+        self.model = self.motion.model
+        self.data = self.model.createData()
+        dirs = [str(self.motion.urdf.parent), str(robots_dir()), str(robots_dir().parents[1])]
+        with held_signals():  # meshes are read by Pinocchio's hpp-fcl, not trimesh
+            self.visual_model = pin.buildGeomFromUrdf(
+                self.model, str(self.motion.urdf), pin.GeometryType.VISUAL, package_dirs=dirs
+            )
+        self.visual_data = pin.GeometryData(self.visual_model)
+
+    def _pose(self, key: int) -> pin.SE3:
+        """Forward kinematics of the robot at key frame ``key`` (in ``self.data``); its root."""
+        stance = int(self.walk.step[key]) % 2
+        theta = self.walk.theta[key]
+        pin.forwardKinematics(self.model, self.data, self.motion.configuration(theta, stance))
+        hip = self.biped.points(theta)[2] + self.walk.foot[key]
+        return self.motion.root_placement(hip, stance)
+
+    def placements(self, key: int) -> dict[str, np.ndarray]:
+        """Poses (4 x 4) of every robot visual at key frame ``key``, by meshcat node path."""
+        root = self._pose(key)
+        return {
+            self.node(g.name): _scaled(root * self.data.oMi[g.parentJoint] * g.placement, g)
+            for g in self.visual_model.geometryObjects
+        }
+
+    def _extent(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box (x, z) of the robot's joints and visuals and the 4-link points over
+        the walk, with a tenth of the robot's height above it for the head [m]."""
+        lo, hi = super()._extent()
+        for key in range(0, len(self.walk.time), 5):
+            for pose in self.placements(key).values():
+                x, _, z = pose[:3, 3]
+                lo, hi = np.minimum(lo, [x, z]), np.maximum(hi, [x, z])
+        return lo, hi + np.array([0.0, 0.1 * (hi[1] - lo[1])])
+
+    def _ground_width(self) -> float:
+        """Under both feet: twice the robot's widest joint from the plane, and 10 cm [m]."""
+        pin.forwardKinematics(self.model, self.data, self.motion.q0)
+        side = max(abs(float(self.motion.normal @ m.translation)) for m in self.data.oMi)
+        return 2 * side + 0.1
+
+
+def _scaled(placement: pin.SE3, geometry: Any) -> np.ndarray:
+    """The 4 x 4 transform meshcat draws a geometry object with: its placement times its
+    mesh scale (as Pinocchio's MeshcatVisualizer sets it)."""
+    pose = placement.homogeneous.copy()
+    pose[:3, :3] = pose[:3, :3] @ np.diag(np.asarray(geometry.meshScale, dtype=float))
+    return pose
 
 
 def show_gait(

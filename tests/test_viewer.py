@@ -507,3 +507,100 @@ def test_screenshot_example_shows_the_biped_from_the_side(
     assert mask.sum() > 3000
     # Side on, the legs spread in x: edge-on they would be one thin vertical stroke.
     assert np.ptp(cols) > 100 and np.ptp(rows) > 250, (np.ptp(cols), np.ptp(rows))
+
+
+# -- a reduced robot on its own body ----------------------------------------------------------
+
+
+def test_a_reduced_robot_walks_on_its_own_meshes_in_chromium(tmp_path: Path, tag: str) -> None:
+    """``--robot human``'s gait: view --html draws the whole human URDF with its meshes,
+    and the page's pose of every mesh at a key frame of step 1 (the legs swapped) is
+    Pinocchio's forward kinematics of the whole robot at the exported joint angles, the
+    root upright with the stance hip at the 4-link hip (the human URDF is y-up, +x
+    forward: its root frame turns onto the walk's x forward, z up)."""
+    sync_playwright = _playwright()
+    solved = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pinbiped.optimize",
+            "--robot",
+            "human",
+            "--period",
+            "0.55",
+            "--step-length",
+            "0.6",
+            "--out",
+            "o",
+            "--quiet",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert solved.returncode in (0, 1), solved.stderr
+    gait_json = tmp_path / "o" / "gait.json"
+    gait = Gait.read(gait_json)
+    period = float(gait.samples["t"][-1])
+    page_file = tmp_path / "robot.html"
+    done = subprocess.run(
+        _cli(str(gait_json), "--html", str(page_file), "--steps", "2"),
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    export = tmp_path / "t.npz"
+    exported = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pinbiped.export",
+            str(gait_json),
+            "--steps",
+            "2",
+            "--rate",
+            repr(120 / period),
+            "--out",
+            str(export),
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert exported.returncode == 0, exported.stderr
+    cols = dict(np.load(export))
+    from pinbiped.robots import robot_urdf, robots_dir
+
+    urdf = robot_urdf(gait.model["reduced_from"]["urdf"])
+    model = pin.buildModelFromUrdf(str(urdf))
+    geom = pin.buildGeomFromUrdf(
+        model, str(urdf), pin.GeometryType.VISUAL, package_dirs=[str(robots_dir().parents[1])]
+    )
+    n = 120 + 30  # step 1, sample 30
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        if model.joints[j].nq == 1:
+            q[model.joints[j].idx_q] = cols[f"q_{model.names[j]}"][n]
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    stance_hip = gait.model["reduced_from"]["other_leg"][0]  # step 1: the other leg stands
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # y-up -> z-up
+    at = turn @ data.oMi[model.getJointId(stance_hip)].translation
+    root = pin.SE3(turn, np.array([cols["hip_x"][n] - at[0], 0.0, cols["hip_z"][n] - at[2]]))
+    expected = {}
+    for g in geom.geometryObjects:
+        pose = (root * data.oMi[g.parentJoint] * g.placement).homogeneous
+        pose[:3, :3] = pose[:3, :3] @ np.diag(g.meshScale)
+        expected[g.name] = pose
+    with _browser(sync_playwright) as page:
+        page.goto(page_file.as_uri())
+        page.wait_for_function(_READY, arg=len(expected), timeout=60_000)
+        page.evaluate(_SEEK, period + float(gait.samples["t"][30]))
+        got = page.evaluate(_POSES, sorted(expected))
+    for name, pose in expected.items():
+        page_pose = np.array(got[name]).reshape(4, 4).T  # three.js is column-major
+        np.testing.assert_allclose(page_pose, pose, atol=2e-6, err_msg=name)

@@ -1,0 +1,119 @@
+"""A 4-link gait played on the whole robot it was reduced from (:mod:`pinbiped.robots`).
+
+The reduced model's thigh is the robot's hip -> knee line and its shank the knee
+-> sole line, in the sagittal plane normal to the hip pitch axis (front: the
+root's +x, up: away from the sole). With the trunk upright (the root fixed at
+the posture), a leg's hip pitch angle turns its thigh in that plane and its knee
+turns the shank against the thigh, each by its axis' sign against the plane's
+normal; so from the 4-link angles (the stance leg's thigh hip -> knee at θ2 + π,
+shank knee -> sole at θ1 + π; the swing leg's at θ3 and θ4):
+
+    q_hip = q0_hip + s_hip (φ_thigh - φ_thigh0)
+    q_knee = q0_knee + s_knee ((φ_shank - φ_thigh) - (φ_shank0 - φ_thigh0))
+
+and every other joint (the ankles included: the model's foot is rigid on the
+shank) stays at the posture q0. The torques follow the 4-link torques u (on link
+i from link i-1, about the plane's normal): a trunk without rotational inertia
+(dropped, or a point mass at the hip) takes none, so the swing hip drives u3
+and the stance hip -u3; the swing knee u4, the stance knee -u2, the stance ankle
+-u1, each times its joint's sign.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .robots import SagittalLeg, load_robot, robot_urdf, sagittal_leg
+
+__all__ = ["RobotMotion"]
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return np.asarray(np.angle(np.exp(1j * angle)))
+
+
+class RobotMotion:
+    """The whole robot of a reduction (gait.json's ``model.reduced_from``).
+
+    Args:
+        origin: The reduction record (:func:`pinbiped.robots.reduction`) with both legs.
+    """
+
+    def __init__(self, origin: dict[str, Any]) -> None:
+        self.origin = origin
+        self.urdf = robot_urdf(origin["urdf"])
+        self.model = load_robot(self.urdf)
+        self.leg_names = (list(origin["leg"]), list(origin["other_leg"]))
+        ends = (origin.get("end_frame"), origin.get("other_end_frame"))
+        self.legs: tuple[SagittalLeg, ...] = tuple(
+            sagittal_leg(self.model, names, origin.get("posture"), end, origin.get("sole_depth"))
+            for names, end in zip(self.leg_names, ends, strict=True)
+        )
+        first = self.legs[0]
+        axis, ahead = first.axes[0], np.array([1.0, 0.0, 0.0])
+        front = ahead - (ahead @ axis) * axis
+        self.front = front / np.linalg.norm(front)
+        up = np.cross(axis, self.front)
+        self.up = up * np.sign(up @ (first.hip - first.contact))
+        self.normal = np.cross(self.up, self.front)  # the 4-link model's +y
+        self.q0 = first.q0
+
+    def _angle(self, d: np.ndarray) -> float:
+        return float(np.arctan2(d @ self.front, d @ self.up))
+
+    def joints(
+        self, theta: list[np.ndarray], u: np.ndarray, stance: np.ndarray
+    ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Every one-angle joint by name: (q, q', q'', torque) over the samples [rad, rad/s,
+        rad/s², N m]; torque NaN where the model has none.
+
+        Args:
+            theta: The 4-link angles and their first two derivatives (each n x 4).
+            u: The 4-link torques (n x 4, paper sign).
+            stance: Which leg stands at each sample (0: ``leg``, 1: ``other_leg``).
+        """
+        n, out = len(stance), {}
+        for j in range(1, self.model.njoints):
+            if self.model.joints[j].nq == 1:
+                q = np.full(n, self.q0[self.model.joints[j].idx_q])
+                out[str(self.model.names[j])] = (q, np.zeros(n), np.zeros(n), np.full(n, np.nan))
+        for k, (names, leg) in enumerate(zip(self.leg_names, self.legs, strict=True)):
+            signs = [float(np.sign(a @ self.normal)) for a in leg.axes]
+            thigh0, shank0 = self._angle(leg.knee - leg.hip), self._angle(leg.contact - leg.knee)
+            stands = stance == k
+            pi = [np.pi, 0.0, 0.0]  # the stance links' directions are reversed
+            thigh = [np.where(stands, d[:, 1] + pi[i], d[:, 2]) for i, d in enumerate(theta)]
+            shank = [np.where(stands, d[:, 0] + pi[i], d[:, 3]) for i, d in enumerate(theta)]
+            hip = [signs[0] * (thigh[0] - thigh0), signs[0] * thigh[1], signs[0] * thigh[2]]
+            knee = [signs[1] * (shank[0] - thigh[0] - (shank0 - thigh0))]
+            knee += [signs[1] * (shank[i] - thigh[i]) for i in (1, 2)]
+            torque = [
+                signs[0] * np.where(stands, -u[:, 2], u[:, 2]),
+                signs[1] * np.where(stands, -u[:, 1], u[:, 3]),
+            ]
+            for i, values in enumerate((hip, knee)):
+                q0 = out[names[i]][0]
+                out[names[i]] = (q0 + _wrap(values[0]), values[1], values[2], torque[i])
+            if len(names) == 3:
+                q, dq, ddq, _ = out[names[2]]
+                out[names[2]] = (q, dq, ddq, np.where(stands, signs[2] * -u[:, 0], np.nan))
+        return out
+
+    def configuration(self, theta: np.ndarray, stance: int) -> np.ndarray:
+        """The robot's configuration q (Pinocchio's vector) at 4-link angles ``theta``."""
+        zero = np.zeros((1, 4))
+        moved = self.joints([theta[None, :], zero, zero], zero, np.array([stance]))
+        q = self.q0.copy()
+        for name, (angle, *_) in moved.items():
+            q[self.model.joints[self.model.getJointId(name)].idx_q] = angle[0]
+        return q
+
+    def root_placement(self, hip: np.ndarray, stance: int) -> pin.SE3:
+        """The robot's root in the walk's frame (x forward, y left, z up) with the stance
+        leg's hip joint at ``hip`` (x, z) [m] and the trunk upright."""
+        rotation = np.vstack([self.front, self.normal, self.up])  # root frame -> walk frame
+        at = rotation @ self.legs[stance].hip
+        return pin.SE3(rotation, np.array([hip[0], 0.0, hip[1]]) - np.array([at[0], 0.0, at[2]]))
