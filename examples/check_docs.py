@@ -328,6 +328,11 @@ def simplest() -> dict[str, float]:
             if b == "1e-4":
                 out |= {"T4": doc["period"], "step4": doc["step_length"]}
                 out |= {"rho4": rm["spectral_radius"]}
+    garcia_theta, garcia_rate = 0.20031090049483, -0.19983247291764  # [4], quoted in the doc
+    out["gth"] = abs(out["th1em6"] - garcia_theta)
+    out["gdth"] = abs(out["dth1em6"] - garcia_rate)
+    out["gre"] = abs(out["re0"] - -0.19120868949940)  # [4]'s eigenvalue, quoted in the doc
+    out["gim"] = abs(out["im0"] - 0.55633363687106)
     out["zero"] = max(out[f"zero{b.replace('-', 'm')}"] for b in BETAS)
     out["fd_big"] = max(out[f"fd{b.replace('-', 'm')}"] for b in BETAS[:3])
     out["fd_small"] = max(out[f"fd{b.replace('-', 'm')}"] for b in BETAS[3:])
@@ -360,6 +365,15 @@ def _simplest_quotes() -> tuple[Quote, ...]:
             "{re0:.6f} ± {im0:.6f}i | | |",
         ),
         Quote("docs/PASSIVE.md", "One eigenvalue is zero (to {zero:.0e}: the touchdown surface)"),
+        Quote(
+            "docs/PASSIVE.md",
+            "At β = 1e-6 the fixed point matches Garcia et al.'s to {gth:.1e} and\n  {gdth:.0e}",
+        ),
+        Quote(
+            "docs/PASSIVE.md",
+            "those differ by {gre:.1e} (real part) and\n  {gim:.1e} (imaginary part)",
+        ),
+        Quote("docs/PASSIVE.md", "differs from the {se11em6:.4f} here"),
         Quote(
             "docs/PASSIVE.md",
             "vanishes as β³ ({cube1em2:.1e}, {cube1em3:.1e}, {cube1em4:.1e} at β = 1e-2, 1e-3, "

@@ -220,13 +220,17 @@ def _differences(
     labels: tuple[str, ...],
     scales: np.ndarray,
     tolerances: Tolerances,
+    rounding: np.ndarray | None = None,
 ) -> list[tuple[str, float, float, float, float]]:
-    """(label, a, b, relative difference, tolerance) of every compared number that differs."""
+    """(label, a, b, relative difference, tolerance) of every compared number that differs
+    by more than rounding: 1e-9 of ``rounding`` (default ``scales``; for the thighs, whose
+    numbers include a hip mass, the heavier thigh's)."""
     out = []
+    rounding = scales if rounding is None else rounding
     for k, label in enumerate(labels):
         tol = tolerances.mirror * (_INERTIA_FACTOR if label == "inertia" else 1.0)
         rel = float(abs(a[k] - b[k]) / scales[k]) if scales[k] > 0 else float(a[k] != b[k])
-        if rel > _NEGLIGIBLE_MIRROR:
+        if abs(a[k] - b[k]) > _NEGLIGIBLE_MIRROR * rounding[k]:
             out.append((label, float(a[k]), float(b[k]), rel, tol))
     return out
 
@@ -315,9 +319,11 @@ def mirror_legs(
         ("shank", *d)
         for d in _differences(stance_shank, swing_shank, _SHANK, shank_scales, tolerances)
     ]
+    heavy = max(stance_thigh[1], swing_thigh[1]) / thigh_mass  # a hip mass on one thigh
+    rounding = thigh_scales * np.array([1.0, heavy, heavy, heavy])
     found += [
         ("thigh (about the hip)", *d)
-        for d in _differences(thighs[0], thighs[1], _THIGH, thigh_scales, tolerances)
+        for d in _differences(thighs[0], thighs[1], _THIGH, thigh_scales, tolerances, rounding)
     ]
     _refuse_beyond(found, source, f"{names[0]}/{names[1]} vs {names[3]}/{names[2]}")
     if not found:

@@ -85,6 +85,14 @@ RUNS: tuple[tuple[bool, float, int, tuple[float, float]], ...] = (
     (False, 1e-2, 10**9, (0.1, 1.0)),
 )
 
+# The work objectives' runs: the first from a smaller barrier parameter (the path from the
+# torque optimum they start from is long). On the 28 work and cost-of-transport cases of
+# benchmarks/bench_options.py, with the power rows over p_ref (WorkProblem): 3097 iterations
+# instead of 3360 with RUNS (8022 before the rows were scaled, max 264 instead of 1280), the
+# same optimum on 16, a lower one on 4, a higher one on 8 (at most 1.1 %); RUNS' 1e-3 ended
+# 14-21 % higher on the human models with the stance knee locked.
+WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
+
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
 
 
@@ -447,7 +455,7 @@ def solve_problem(
     if opt.period_bounds is not None:
         nlp = FreePeriodProblem(problem)
     elif opt.objective != "torque":
-        nlp = WorkProblem(problem)  # |p| as an epigraph: a smooth program
+        nlp = WorkProblem(problem, x0)  # |p| as an epigraph: a smooth program
     if x0 is None:
         x0 = nlp.initial_guess()
     x0 = np.asarray(x0, dtype=float)
@@ -468,7 +476,8 @@ def solve_problem(
         slack = np.maximum(cons.inequality(x0), 0.0)
         holds = np.flatnonzero(slack < WARM_VIOLATION)
         warm, iterations = _polished(nlp, cons, x0, slack, maxiter - 1, WARM_ROUNDS, holds)
-    for restart, floor, budget, begin in () if warm is not None else RUNS:
+    runs = WORK_RUNS if isinstance(nlp, WorkProblem) else RUNS
+    for restart, floor, budget, begin in () if warm is not None else runs:
         if iterations >= maxiter:
             break
         scaled = _Scaled(nlp, cons, x0 if restart else here, floor)

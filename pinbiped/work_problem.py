@@ -12,6 +12,15 @@ inequalities s - p >= 0 and s + p >= 0, and the objective becomes linear:
 with c = 1 (work [J]) or 1 / (m g d) (cost of transport [-]). At a minimum
 s = |p| wherever k_i > 0, so W is the Gauss-Legendre quadrature of the work
 itself, without smoothing. Decision vector y = (x, s).
+
+Both rows are divided by p_ref, the largest |p| at the start [W], so that
+they are O(1) as the objective is (the solver scales it to 1 at the start).
+In watts (p_ref 30-580 W on the human models) the violation their curvature
+adds along a step outweighed the objective's decrease in trust-constr's
+merit function: the reduction ratio stayed below 0.3, the trust radius at
+0.35-0.85 (median; 0.09 for 150 iterations on end), and the human models'
+work objectives with the knees free took 387-1280 iterations (scaled, see
+``WORK_RUNS`` in :mod:`pinbiped.solver`).
 """
 
 from __future__ import annotations
@@ -32,10 +41,11 @@ class WorkProblem:
     Exposes what the solver uses (objective, gradient, Hessian, the
     constraints and their derivatives, the linear constraints) in y = (x, s).
     The nonlinear inequalities (``clearance``) are the base problem's toe
-    clearance, if on, then s - p >= 0 and s + p >= 0.
+    clearance, if on, then (s - p) / p_ref >= 0 and (s + p) / p_ref >= 0.
     """
 
-    def __init__(self, problem: GaitProblem) -> None:
+    def __init__(self, problem: GaitProblem, x0: np.ndarray | None = None) -> None:
+        """``x0``: the gait whose largest |p| scales the power rows (default: the initial guess)."""
         if problem.options.objective == "torque":
             raise ValueError("WorkProblem is for the work objectives")
         self.base, self.options = problem, problem.options
@@ -45,6 +55,8 @@ class WorkProblem:
         self.n_x = self.n_base + self.n_s
         cost = problem.w_quad[:, None] * problem.weights[None, self.joints]
         self.cost = (problem._work_scale * cost).ravel()  # ∂W/∂s [-, or 1/(m g d)]
+        x0 = problem.initial_guess() if x0 is None else np.asarray(x0)[: self.n_base]
+        self.p_ref = max(float(np.abs(self._power(x0)[0]).max(initial=0.0)), 1e-12)  # [W]
 
     def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(x, s) of y."""
@@ -112,16 +124,16 @@ class WorkProblem:
         return len(self.base.t_check) - 2 if self.options.clearance else 0
 
     def clearance(self, y: np.ndarray) -> np.ndarray:
-        """Toe clearance [m] (if on), then s - p and s + p [W]: all >= 0."""
+        """Toe clearance [m] (if on), then (s - p) / p_ref and (s + p) / p_ref [-]: all >= 0."""
         x, s = self.split(y)
         p, _ = self._power(x)
         toe = self.base.clearance(x) if self.options.clearance else np.zeros(0)
-        return np.concatenate([toe, s - p, s + p])
+        return np.concatenate([toe, (s - p) / self.p_ref, (s + p) / self.p_ref])
 
     def clearance_jacobian(self, y: np.ndarray) -> np.ndarray:
         x, _ = self.split(y)
         _, dp = self._power(x)
-        eye = np.eye(self.n_s)
+        dp, eye = dp / self.p_ref, np.eye(self.n_s) / self.p_ref
         rows = [np.hstack([-dp, eye]), np.hstack([dp, eye])]
         if self.options.clearance:
             rows.insert(0, self._pad(self.base.clearance_jacobian(x)))
@@ -135,7 +147,7 @@ class WorkProblem:
         lam = np.zeros((len(base.t_quad), len(base.weights)))  # Σ of the rows' weights on p
         lam[:, self.joints] = (v[n_toe + self.n_s :] - v[n_toe : n_toe + self.n_s]).reshape(
             len(base.t_quad), -1
-        )
+        ) / self.p_ref
         ev, jac = base._evaluate(x), base.state_jacobian
         curv = rnea_curvature(base.biped, ev.q, ev.v, ev.a, lam * ev.v)
         h = h + sandwich(jac, curv)
