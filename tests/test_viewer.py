@@ -512,8 +512,11 @@ def test_screenshot_example_shows_the_biped_from_the_side(
 # -- a reduced robot on its own body ----------------------------------------------------------
 
 
-def test_a_reduced_robot_walks_on_its_own_meshes_in_chromium(tmp_path: Path, tag: str) -> None:
-    """``--robot human``'s gait: view --html draws the whole human URDF with its meshes,
+@pytest.mark.parametrize("live", [False, True])
+def test_a_reduced_robot_walks_on_its_own_meshes_in_chromium(
+    tmp_path: Path, tag: str, live: bool
+) -> None:
+    """``--robot human``'s gait: view (live, or --html) draws the whole human URDF with its meshes,
     and the page's pose of every mesh at a key frame of step 1 (the legs swapped) is
     Pinocchio's forward kinematics of the whole robot at the exported joint angles, the
     root upright with the stance hip at the 4-link hip (the human URDF is y-up, +x
@@ -596,11 +599,24 @@ def test_a_reduced_robot_walks_on_its_own_meshes_in_chromium(tmp_path: Path, tag
         pose = (root * data.oMi[g.parentJoint] * g.placement).homogeneous
         pose[:3, :3] = pose[:3, :3] @ np.diag(g.meshScale)
         expected[g.name] = pose
-    with _browser(sync_playwright) as page:
-        page.goto(page_file.as_uri())
-        page.wait_for_function(_READY, arg=len(expected), timeout=60_000)
-        page.evaluate(_SEEK, period + float(gait.samples["t"][30]))
-        got = page.evaluate(_POSES, sorted(expected))
+    server = None
+    if live:
+        server = subprocess.Popen(
+            _cli(str(gait_json), "--steps", "2"),
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    try:
+        with _browser(sync_playwright) as page:
+            page.goto(_first_line(server) if server is not None else page_file.as_uri())
+            page.wait_for_function(_READY, arg=len(expected), timeout=60_000)
+            page.evaluate(_SEEK, period + float(gait.samples["t"][30]))
+            got = page.evaluate(_POSES, sorted(expected))
+    finally:
+        if server is not None:
+            _end(server)
     for name, pose in expected.items():
         page_pose = np.array(got[name]).reshape(4, 4).T  # three.js is column-major
         np.testing.assert_allclose(page_pose, pose, atol=2e-6, err_msg=name)
