@@ -40,13 +40,15 @@ import pinocchio as pin
 from .cli import Parser, check_output_file, command, report
 from .errors import InputError, PinbipedError
 from .files import replacing
+from .gait import Gait
 from .simulate import MAX_WALK_STEPS, load_plan
 
-__all__ = ["FORMATS", "MAX_SAMPLES", "export_columns", "main"]
+__all__ = ["FORMATS", "MAX_VALUES", "export_columns", "main"]
 
 FORMATS = ("csv", "npz")
-MAX_SAMPLES = 10_000_000  # rows: beyond this a file is gigabytes
+MAX_VALUES = 5_000_000  # samples x columns: ~40 MB in NPZ, ~120 MB of CSV text
 MAX_RATE = 100_000.0  # Hz
+_ROBOT_JOINTS_BOUND = 64  # a whole robot's joints counted for the size bound (Talos: 32)
 
 
 def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, np.ndarray]:
@@ -54,7 +56,7 @@ def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, 
 
     Raises:
         InputError: for a bad gait file, steps outside 1..MAX_WALK_STEPS, a rate outside
-            (0, MAX_RATE] Hz or more than MAX_SAMPLES samples.
+            (0, MAX_RATE] Hz or more than MAX_VALUES values (samples x columns).
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_WALK_STEPS:
         raise InputError(f"--steps must be an integer in 1..{MAX_WALK_STEPS}, got {steps!r}")
@@ -64,8 +66,14 @@ def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, 
     problem, x = plan.problem, plan.x
     period = problem.options.period
     count = int(np.floor(steps * period * rate + 1e-9)) + 1
-    if count > MAX_SAMPLES:
-        raise InputError(f"{count} samples ({steps} steps at {rate:g} Hz): over {MAX_SAMPLES}")
+    origin = gait.model.get("reduced_from")
+    robot = isinstance(origin, dict) and bool(origin.get("other_leg"))
+    width = 7 + 4 * problem.biped.model.nq + (4 * _ROBOT_JOINTS_BOUND if robot else 0)
+    if count * width > MAX_VALUES:
+        raise InputError(
+            f"{count} samples ({steps} steps at {rate:g} Hz) of {width} columns: over "
+            f"{MAX_VALUES} values; lower --steps or --rate"
+        )
     t = np.arange(count) / rate
     step = np.minimum(np.floor(t / period + 1e-12).astype(int), steps - 1)
     local = t - step * period
@@ -92,13 +100,12 @@ def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, 
     columns["hip_x"], columns["hip_z"] = hip[:, 0] + foot[:, 0], hip[:, 1] + foot[:, 1]
     columns["joint_names"] = np.array(names)
     columns["touchdown_times"] = period * np.arange(1, steps + 1)
-    origin = gait.model.get("reduced_from")
-    if isinstance(origin, dict) and origin.get("other_leg"):
+    if robot and isinstance(origin, dict):
         theta = [problem.basis.evaluate(problem.coefficients(x), local, d) for d in range(3)]
         u = problem.torques(local, x)
-        robot = _robot_columns(origin, theta, u, step % 2)
-        columns |= robot
-        columns["robot_joint_names"] = np.array([k[2:] for k in robot if k.startswith("q_")])
+        whole = _robot_columns(origin, theta, u, step % 2)
+        columns |= whole
+        columns["robot_joint_names"] = np.array([k[2:] for k in whole if k.startswith("q_")])
     return columns
 
 
@@ -115,8 +122,11 @@ def _robot_columns(
     return out
 
 
+_NOT_PER_SAMPLE = ("joint_names", "robot_joint_names", "touchdown_times")  # NPZ only
+
+
 def _csv(columns: dict[str, np.ndarray]) -> str:
-    rows = {k: v for k, v in columns.items() if k not in ("joint_names", "touchdown_times")}
+    rows = {k: v for k, v in columns.items() if k not in _NOT_PER_SAMPLE}
     buffer = io.StringIO()
     buffer.write(",".join(rows) + "\n")
     table = np.column_stack([np.asarray(v, dtype=float) for v in rows.values()])
@@ -153,8 +163,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     fmt = args.format or ("npz" if args.out.suffix == ".npz" else "csv")
     try:
         check_output_file(args.out, "--out")
-        if Path(args.gait).resolve() == args.out.resolve():
-            raise InputError("--out is the gait file itself")
+        for given in Gait.read(args.gait).inputs(args.gait):
+            if given.resolve() == args.out.resolve():
+                what = "the gait file itself" if given == Path(args.gait) else "the gait's URDF"
+                raise InputError(f"--out is {what}")
         columns = export_columns(args.gait, args.steps, args.rate)
         with replacing(args.out) as tmp:
             if fmt == "csv":

@@ -147,6 +147,12 @@ class Gait:
         """InputError unless ``biped`` (from ``urdf``) is the model this gait was solved for:
         every number of ``model.links`` (lengths, masses, centres of mass, inertias) to
         1e-9 relative."""
+        origin = self.model.get("reduced_from")
+        if origin is not None and biped.reduction is not None and origin != biped.reduction:
+            raise InputError(
+                f"{urdf}: the robot it was reduced from (its pinbiped-reduction comment) is not "
+                "the gait's model.reduced_from; give the URDF the gait was solved for (--urdf)"
+            )
         links = self.model.get("links")
         if not isinstance(links, list) or len(links) != len(biped.links):
             return  # another writer's file that does not say: nothing to compare
@@ -161,6 +167,16 @@ class Gait:
                         f"{urdf}: {theirs.name} {key} {value:.6g} differs from the gait's "
                         f"{given:.6g}; give the URDF the gait was solved for (--urdf)"
                     )
+
+    def inputs(self, path: str | Path) -> tuple[Path, ...]:
+        """The files a command reading this gait (from ``path``) reads: the gait file and
+        its model URDF where it may be found; an output must not replace them."""
+        urdf = self.model.get("urdf") if isinstance(self.model, dict) else None
+        found = [Path(path)]
+        if isinstance(urdf, str) and urdf:
+            folder = Path(path).parent
+            found += [Path(urdf), folder / urdf, folder / Path(urdf).name]
+        return tuple(found)
 
     def tolerances(self) -> Tolerances:
         """The loading tolerances the gait's model was made exact with (defaults if unsaid)."""
@@ -331,6 +347,13 @@ def _check_tolerances(model: dict[str, Any]) -> None:
         for a in made
     ):
         raise _MalformedError('model.adjustments must be a list of {"what", "amount", "unit"}')
+    if model.get("reduced_from") is not None:
+        from .robots import check_reduction
+
+        try:
+            check_reduction(model["reduced_from"], "model.reduced_from")
+        except InputError as exc:
+            raise _MalformedError(str(exc)) from None
     recorded = model.get("tolerances")
     if recorded is None:
         return

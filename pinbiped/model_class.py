@@ -198,10 +198,10 @@ def _reduction(root: etree._Element, source: str) -> dict[str, Any] | None:
     for item in root:
         text = item.text or "" if item.tag is etree.Comment else ""
         if text.strip().startswith(REDUCTION_TAG):
+            from .robots import check_reduction
+
             doc = load_json(text.strip()[len(REDUCTION_TAG) :], f"{source}: {REDUCTION_TAG}")
-            if not isinstance(doc, dict):
-                raise ModelError(f"{source}: its {REDUCTION_TAG} comment is not a JSON object")
-            return doc
+            return check_reduction(doc, f"{source}: {REDUCTION_TAG}")
     return None
 
 

@@ -9,10 +9,11 @@ line, nothing written), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ from .cli import (
     tolerances,
 )
 from .errors import ExecutorError, InputError, PinbipedError, SolverError
-from .files import replacing, write_text
+from .files import replacing
 from .gait import Gait
 from .model import Biped
 from .paths import shipped_urdf
@@ -212,7 +213,9 @@ def _model_urdf(args: argparse.Namespace) -> tuple[str, str | None, list[Adjustm
         if other is not None:
             mirror = reduce_robot(model, other, leg, *options)
             table, made = average_legs(table, mirror, limits, args.urdf)
-        origin = reduction(args.urdf, leg, other, trunk, posture, None, args.sole_depth)
+        origin = reduction(
+            str(Path(args.urdf).resolve()), leg, other, trunk, posture, None, args.sole_depth
+        )
     if not args.quiet:
         print(describe(table))
     return str(args.out / f"{table.name}.urdf"), biped_urdf(table, origin), made
@@ -335,6 +338,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_output_dir(args.out)
         html = html_path(args.html, args.out / "gait.html", (args.out / "gait.json",))
         urdf, generated, reduced = _model_urdf(args)
+        if html is not None and html.resolve() == Path(urdf).resolve():
+            raise InputError(f"--html {html}: that is the run's URDF; give another file")
         limits = tolerances(args)
         biped = (
             Biped.from_urdf(urdf, limits) if generated is None else Biped(generated, urdf, limits)
@@ -374,15 +379,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.workers = os.cpu_count() or 1
         problem = GaitProblem(biped, options)
         problem.initial_guess()  # reachability of the step, before any work
-        if generated is not None:  # every input checked: the robot's URDF may be written
-            write_text(urdf, generated)
         if sweep:
             if free:
                 raise InputError("--period free is for one gait, not a sweep of --lock-knee")
             if args.html is not None:
                 raise InputError("--html is for one gait; view a sweep's runs with pinbiped.view")
             try:
-                return _sweep(args, urdf, options, periods, locks)
+                return _sweep(args, urdf, generated, options, periods, locks)
             except KeyboardInterrupt:
                 print(
                     "pinbiped.optimize: interrupted; no sweep.json written (any gait file in "
@@ -393,22 +396,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PinbipedError as exc:
         return report("pinbiped.optimize", exc)
     try:
-        if args.restarts:
-            solution, starts = solve_best(
-                problem, urdf, args.restarts, args.workers, args.max_iterations
-            )
-            if not args.quiet:
-                print(_starts_summary(starts, solution.objective, options.objective))
-        else:
-            solution = solve_problem(problem, maxiter=args.max_iterations)
-        gait = solution.gait(urdf)
-        path = args.out / "gait.json"
-        with replacing(path) as tmp:  # renamed into place once the page is written too
-            gait.write(tmp)
-            if html is not None:
-                from .viewer import GaitScene
+        with _staged(urdf, generated) as staged:  # a robot's URDF, renamed in with gait.json
+            source = str(staged) if staged is not None else urdf
+            if staged is not None and generated is not None:
+                staged.write_text(generated, encoding="utf-8")
+            if args.restarts:
+                solution, starts = solve_best(
+                    problem, source, args.restarts, args.workers, args.max_iterations
+                )
+                if not args.quiet:
+                    print(_starts_summary(starts, solution.objective, options.objective))
+            else:
+                solution = solve_problem(problem, maxiter=args.max_iterations)
+            gait = solution.gait(urdf)
+            path = args.out / "gait.json"
+            with replacing(path) as tmp:  # renamed into place once the page is written too
+                gait.write(tmp)
+                if html is not None:
+                    from .viewer import GaitScene
 
-                GaitScene(gait, urdf=urdf).write_html(html)
+                    GaitScene(gait, urdf=source).write_html(html)
     except KeyboardInterrupt:
         print("pinbiped.optimize: interrupted; no gait.json written", file=sys.stderr)
         return 130
@@ -424,31 +431,55 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0 if gait.solver.success else 1
 
 
+@contextlib.contextmanager
+def _staged(urdf: str, generated: str | None) -> Iterator[Path | None]:
+    """A robot's reduced URDF (``generated``) at a temporary name beside ``urdf`` for the
+    run's workers to load, renamed onto ``urdf`` when the block ends without error (a
+    failed or interrupted run leaves the previous URDF, which an earlier gait.json in
+    the folder names); None for a URDF the user gave."""
+    if generated is None:
+        yield None
+        return
+    with replacing(urdf) as tmp:
+        yield tmp
+
+
+class _NoPointError(Exception):
+    """A sweep whose executor was lost before any point was solved."""
+
+
 def _sweep(
     args: argparse.Namespace,
     urdf: str,
+    generated: str | None,
     base: GaitOptions,
     periods: list[float],
     locks: list[str],
 ) -> int:
     lost = None
     try:
-        points = run_sweep(
-            urdf,
-            base,
-            periods,
-            locks,
-            restarts=args.restarts,
-            workers=args.workers,
-            dask_address=args.dask,
-            quiet=args.quiet,
-            tolerances=tolerances(args),
-        )
-    except SweepLostError as exc:
-        lost, points = exc, exc.points
-        if not points:
-            print(f"pinbiped.optimize: {exc.reason}; no point finished", file=sys.stderr)
-            return 1
+        with _staged(urdf, generated) as staged:
+            if staged is not None and generated is not None:
+                staged.write_text(generated, encoding="utf-8")
+            try:
+                points = run_sweep(
+                    str(staged) if staged is not None else urdf,
+                    base,
+                    periods,
+                    locks,
+                    restarts=args.restarts,
+                    workers=args.workers,
+                    dask_address=args.dask,
+                    quiet=args.quiet,
+                    tolerances=tolerances(args),
+                )
+            except SweepLostError as exc:
+                lost, points = exc, exc.points
+                if not points:
+                    raise _NoPointError(exc.reason) from None
+    except _NoPointError as exc:
+        print(f"pinbiped.optimize: {exc}; no point finished", file=sys.stderr)
+        return 1
     path = write_sweep(urdf, points, args.out, lost.missing if lost else (), tolerances(args))
     if not args.quiet:
         for pt in points:

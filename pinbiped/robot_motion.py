@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .robots import SagittalLeg, load_robot, robot_urdf, sagittal_leg
+from .errors import InputError, PinbipedError
+from .robots import SagittalLeg, load_robot, revolute_joints, robot_urdf, sagittal_leg
 
 __all__ = ["RobotMotion"]
 
@@ -45,13 +46,18 @@ class RobotMotion:
     def __init__(self, origin: dict[str, Any]) -> None:
         self.origin = origin
         self.urdf = robot_urdf(origin["urdf"])
-        self.model = load_robot(self.urdf)
         self.leg_names = (list(origin["leg"]), list(origin["other_leg"]))
         ends = (origin.get("end_frame"), origin.get("other_end_frame"))
-        self.legs: tuple[SagittalLeg, ...] = tuple(
-            sagittal_leg(self.model, names, origin.get("posture"), end, origin.get("sole_depth"))
-            for names, end in zip(self.leg_names, ends, strict=True)
-        )
+        try:
+            self.model = load_robot(self.urdf)
+            self.legs: tuple[SagittalLeg, ...] = tuple(
+                sagittal_leg(
+                    self.model, names, origin.get("posture"), end, origin.get("sole_depth")
+                )
+                for names, end in zip(self.leg_names, ends, strict=True)
+            )
+        except PinbipedError as exc:
+            raise InputError(f"the robot the gait's model was reduced from: {exc}") from None
         first = self.legs[0]
         axis, ahead = first.axes[0], np.array([1.0, 0.0, 0.0])
         front = ahead - (ahead @ axis) * axis
@@ -67,7 +73,7 @@ class RobotMotion:
     def joints(
         self, theta: list[np.ndarray], u: np.ndarray, stance: np.ndarray
     ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-        """Every one-angle joint by name: (q, q', q'', torque) over the samples [rad, rad/s,
+        """Every revolute joint by name: (q, q', q'', torque) over the samples [rad, rad/s,
         rad/s², N m]; torque NaN where the model has none.
 
         Args:
@@ -76,10 +82,9 @@ class RobotMotion:
             stance: Which leg stands at each sample (0: ``leg``, 1: ``other_leg``).
         """
         n, out = len(stance), {}
-        for j in range(1, self.model.njoints):
-            if self.model.joints[j].nq == 1:
-                q = np.full(n, self.q0[self.model.joints[j].idx_q])
-                out[str(self.model.names[j])] = (q, np.zeros(n), np.zeros(n), np.full(n, np.nan))
+        for name in revolute_joints(self.model):
+            q = np.full(n, self.q0[self.model.joints[self.model.getJointId(name)].idx_q])
+            out[name] = (q, np.zeros(n), np.zeros(n), np.full(n, np.nan))
         for k, (names, leg) in enumerate(zip(self.leg_names, self.legs, strict=True)):
             signs = [float(np.sign(a @ self.normal)) for a in leg.axes]
             thigh0, shank0 = self._angle(leg.knee - leg.hip), self._angle(leg.contact - leg.knee)

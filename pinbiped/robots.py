@@ -53,6 +53,7 @@ __all__ = [
     "ROBOTS",
     "TRUNK_OPTIONS",
     "SagittalLeg",
+    "check_reduction",
     "load_robot",
     "reduce_robot",
     "reduction",
@@ -117,6 +118,11 @@ def _segment(
     plane = np.eye(3) - np.outer(axis, axis)
     along = plane @ (lower - upper)
     length = float(np.linalg.norm(along))
+    if length < 1e-6:
+        raise InputError(
+            "--leg: a segment of the leg is not apart in the plane of the hip axis (0 m from "
+            "its upper joint to its lower one): not a leg"
+        )
     along /= length
     forward = np.cross(axis, along)
     if abs(forward @ _FRONT) < 0.99:
@@ -184,6 +190,47 @@ def reduction(
     }
 
 
+def check_reduction(doc: object, where: str) -> dict[str, Any]:
+    """A reduction record (:func:`reduction`) as read from a file, strictly checked."""
+
+    def names(value: object) -> bool:
+        return (
+            isinstance(value, list)
+            and 2 <= len(value) <= 3
+            and all(isinstance(n, str) and n for n in value)
+        )
+
+    def depth(value: object) -> bool:
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        return value is None or (number and 0 <= value <= 10)  # type: ignore[operator]
+
+    if not isinstance(doc, dict) or not {"urdf", "leg", "trunk"} <= set(doc):
+        raise InputError(f"{where}: a reduction record needs urdf, leg and trunk")
+    posture = doc.get("posture") or {}
+    checks = {
+        "urdf": isinstance(doc["urdf"], str) and bool(doc["urdf"]),
+        "leg": names(doc["leg"]),
+        "other_leg": doc.get("other_leg") is None or names(doc.get("other_leg")),
+        "trunk": doc["trunk"] in TRUNK_OPTIONS,
+        "posture": isinstance(posture, dict)
+        and all(
+            isinstance(k, str)
+            and isinstance(v, int | float)
+            and not isinstance(v, bool)
+            and abs(v) <= 2 * np.pi
+            for k, v in posture.items()
+        ),
+        "end_frame": doc.get("end_frame") is None or isinstance(doc.get("end_frame"), str),
+        "other_end_frame": doc.get("other_end_frame") is None
+        or isinstance(doc.get("other_end_frame"), str),
+        "sole_depth": depth(doc.get("sole_depth")),
+    }
+    bad = [key for key, ok in checks.items() if not ok]
+    if bad:
+        raise InputError(f"{where}: its reduction record's {bad[0]} is malformed")
+    return doc
+
+
 def stored_reduction(name: str, trunk: str = "drop", leg: str = "left") -> dict[str, Any]:
     """:func:`reduction` of :func:`robot_table`'s model."""
     spec = _SPECS[name]
@@ -221,11 +268,27 @@ def load_robot(path: str | Path) -> pin.Model:
     return model
 
 
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+
+
+def revolute_joints(model: pin.Model) -> list[str]:
+    """The names of the model's revolute joints (one angle with limits: not continuous,
+    not prismatic), in model order."""
+    return [
+        str(model.names[j])
+        for j in range(1, model.njoints)
+        if model.joints[j].shortname() in _REVOLUTE
+    ]
+
+
 def _joint_ids(model: pin.Model, names: Sequence[str], option: str) -> list[int]:
     """The ids of a leg's hip pitch, knee (and ankle pitch) joints, a serial chain."""
     if not 2 <= len(names) <= 3:
         raise InputError(f"{option}: expected HIP,KNEE[,ANKLE] joint names, got {len(names)}")
-    revolute = [str(model.names[j]) for j in range(1, model.njoints) if model.joints[j].nv == 1]
+    twice = sorted({n for n in names if list(names).count(n) > 1})
+    if twice:
+        raise InputError(f"{option}: joint {twice[0]!r} given twice; a leg has 2 or 3 joints")
+    revolute = revolute_joints(model)
     ids = []
     for name in names:
         if name not in revolute:
@@ -251,8 +314,8 @@ def _posture(model: pin.Model, posture: Mapping[str, float] | None) -> np.ndarra
     """The configuration the other joints are locked at: zero, or ``posture`` [rad]."""
     q = pin.neutral(model)
     for name, value in (posture or {}).items():
-        if not model.existJointName(name) or model.joints[model.getJointId(name)].nq != 1:
-            raise InputError(f"--posture: no one-angle joint {name!r} in the URDF")
+        if name not in revolute_joints(model):
+            raise InputError(f"--posture: no revolute joint {name!r} in the URDF")
         if not (np.isfinite(value) and abs(value) <= 2 * np.pi):
             raise InputError(f"--posture: {name}={value} is not an angle in [-2 pi, 2 pi]")
         q[model.joints[model.getJointId(name)].idx_q] = value
@@ -339,6 +402,11 @@ def _leg(
             raise InputError(f"no frame {end_frame!r} in the URDF")
         end = data.oMf[reduced.getFrameId(end_frame)].translation
     down = plane @ ((end if end is not None else p_knee) - p_hip)
+    if np.linalg.norm(down) < 1e-6 or np.linalg.norm(plane @ (p_knee - p_hip)) < 1e-6:
+        raise InputError(
+            f"--leg: the hip, knee and foot of {', '.join(map(repr, reduced.names[1:]))} are "
+            "not apart in the plane of the hip axis: not a leg"
+        )
     down /= np.linalg.norm(down)
     lowest = data.oMf[reduced.getFrameId(_lowest_frame(reduced, data, below, down))].translation
     if end is None:
@@ -381,6 +449,10 @@ def reduce_robot(
     _check(trunk, TRUNK_OPTIONS, "trunk option")
     keep = _joint_ids(model, leg, "--leg")
     others = _joint_ids(model, other_leg, "--other-leg") if other_leg else None
+    if others and set(keep) & set(others):
+        raise InputError("--other-leg shares joints with --leg; give the other leg's joints")
+    if sole_depth is not None and not (np.isfinite(sole_depth) and 0 <= sole_depth <= 10):
+        raise InputError(f"--sole-depth must be a finite depth in [0, 10] m, got {sole_depth}")
     leg_ = _leg(model, keep, posture, end_frame, sole_depth, axis_tolerance)
     reduced, data, axis = leg_.reduced, leg_.data, leg_.axes[0]
     hip, knee = 1, 2  # the kept joints, in chain order

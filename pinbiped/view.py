@@ -175,7 +175,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if steps > MAX_VIEW_STEPS:
             raise InputError(f"--steps {steps}: at most {MAX_VIEW_STEPS} steps are shown")
         speed = _positive_float("--speed", args.speed)
-        args.html = html_path(args.html, Path(args.gait).with_name("gait.html"), (Path(args.gait),))
+        inputs = Gait.read(args.gait).inputs(args.gait)
+        if args.urdf is not None:
+            inputs += (Path(args.urdf),)
+        args.html = html_path(args.html, Path(args.gait).with_name("gait.html"), inputs)
         scene = _scene_class(args.gait, args.body).from_file(args.gait, steps, urdf=args.urdf)
     except PinbipedError as exc:
         return report("pinbiped.view", exc)

@@ -489,7 +489,7 @@ class RobotScene(GaitScene):
         from .robots import robots_dir
 
         super().__init__(gait, steps, urdf, root)
-        origin = self.biped.reduction
+        origin = gait.model.get("reduced_from")  # checked against the URDF's (check_model)
         if not isinstance(origin, dict) or not origin.get("other_leg"):
             raise InputError(
                 "the gait's model is not a robot reduced with both legs known (--robot, or "

@@ -282,3 +282,183 @@ def test_an_immutable_previous_gait_is_kept_and_named(immutable_gait: Path) -> N
     assert "Operation not permitted" in err and len(err.splitlines()) == 1, err
     assert immutable_gait.read_bytes() == before
     assert sorted(p.name for p in immutable_gait.parent.iterdir()) == ["gait.json"]
+
+
+# -- the new surface of issue 17: whole-robot reductions, the export, the robot viewer -------
+
+
+def _robots() -> Path:
+    from pinbiped.robots import robots_dir
+
+    return robots_dir()
+
+
+_TALOS_LEGS = [",".join(f"leg_{side}_{k}_joint" for k in (3, 4, 5)) for side in ("left", "right")]
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--leg", "leg_left_3_joint,leg_left_3_joint"], "given twice"),
+        (["--leg", _TALOS_LEGS[0], "--other-leg", _TALOS_LEGS[0]], "shares joints with --leg"),
+        (["--leg", _TALOS_LEGS[0], "--sole-depth", "inf"], "--sole-depth must be a finite"),
+        (["--leg", _TALOS_LEGS[0], "--sole-depth", "-0.1"], "--sole-depth must be a finite"),
+        (["--leg", _TALOS_LEGS[0], "--posture", "leg_left_1_joint"], "expected JOINT=RADIANS"),
+    ],
+)
+def test_bad_reductions_are_one_line(tmp_path: Path, args: list[str], words: str) -> None:
+    urdf = str(_robots() / "talos_data" / "robots" / "talos_reduced.urdf")
+    proc = _run("optimize", "--urdf", urdf, *args, "--out", "o", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_four_link_urdf_is_not_a_whole_robot(tmp_path: Path) -> None:
+    from pinbiped import shipped_urdf
+
+    proc = _run(
+        "optimize",
+        "--urdf",
+        str(shipped_urdf()),
+        "--leg",
+        "stance_knee,hip",
+        "--out",
+        "o",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "not apart in the plane" in proc.stderr
+
+
+@pytest.mark.parametrize("kind", ["prismatic", "continuous"])
+def test_a_leg_joint_that_is_not_revolute_is_refused(tmp_path: Path, kind: str) -> None:
+    text = (_robots() / "bolt_description" / "robots" / "bolt.urdf").read_text()
+    urdf = tmp_path / "bolt.urdf"
+    urdf.write_text(text.replace('name="FL_KFE" type="revolute"', f'name="FL_KFE" type="{kind}"'))
+    proc = _run(
+        "optimize", "--urdf", str(urdf), "--leg", "FL_HFE,FL_KFE", "--out", "o", cwd=tmp_path
+    )
+    assert proc.returncode == 2 and "no revolute joint 'FL_KFE'" in proc.stderr, proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.fixture(scope="module")
+def bolt_gait(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("bolt")
+    assert (
+        _run("optimize", "--robot", "bolt", "--out", str(out), "--quiet", cwd=out).returncode == 0
+    )
+    return out / "gait.json"
+
+
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ({"urdf": 5}, "reduction record's urdf is malformed"),
+        ({"posture": [1, 2]}, "reduction record's posture is malformed"),
+        ({"sole_depth": "deep"}, "reduction record's sole_depth is malformed"),
+        ({"leg": ["FL_HFE"]}, "reduction record's leg is malformed"),
+        ({"end_frame": 7}, "reduction record's end_frame is malformed"),
+        ({"trunk": "float"}, "reduction record's trunk is malformed"),
+    ],
+)
+@pytest.mark.parametrize("module", ["export", "view"])
+def test_a_malformed_reduction_record_is_refused(
+    bolt_gait: Path,
+    tmp_path: Path,
+    module: str,
+    change: dict,
+    words: str,  # type: ignore[type-arg]
+) -> None:
+    import json
+
+    for name in ("gait.json", "bolt_drop.urdf"):
+        shutil.copy(bolt_gait.parent / name, tmp_path / name)
+    doc = json.loads((tmp_path / "gait.json").read_text())
+    doc["model"]["reduced_from"] |= change
+    doc["model"]["urdf"] = str(tmp_path / "bolt_drop.urdf")
+    (tmp_path / "gait.json").write_text(json.dumps(doc))
+    before = sorted(p.name for p in tmp_path.iterdir())
+    out = ["--out", str(tmp_path / "x.npz")] if module == "export" else ["--html", "x.html"]
+    proc = _run(module, str(tmp_path / "gait.json"), *out, cwd=tmp_path)
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_reduction_record_that_is_not_the_urdfs_is_refused(
+    bolt_gait: Path, tmp_path: Path
+) -> None:
+    import json
+
+    for name in ("gait.json", "bolt_drop.urdf"):
+        shutil.copy(bolt_gait.parent / name, tmp_path / name)
+    doc = json.loads((tmp_path / "gait.json").read_text())
+    doc["model"]["reduced_from"]["sole_depth"] = 0.02
+    doc["model"]["urdf"] = str(tmp_path / "bolt_drop.urdf")
+    (tmp_path / "gait.json").write_text(json.dumps(doc))
+    for module, out in (("export", ["--out", "x.csv"]), ("view", ["--html", "x.html"])):
+        proc = _run(module, str(tmp_path / "gait.json"), *out, cwd=tmp_path)
+        assert proc.returncode == 2 and "is not the gait's model.reduced_from" in proc.stderr
+        assert not (tmp_path / out[1]).exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["view", "{gait}", "--html", "{urdf}"],
+        ["export", "{gait}", "--out", "{urdf}", "--format", "npz"],
+        ["optimize", "--robot", "bolt", "--out", "{dir}", "--html", "{urdf}"],
+    ],
+)
+def test_an_output_never_replaces_the_gaits_urdf(
+    bolt_gait: Path, tmp_path: Path, argv: list[str]
+) -> None:
+    for name in ("gait.json", "bolt_drop.urdf"):
+        shutil.copy(bolt_gait.parent / name, tmp_path / name)
+    urdf = tmp_path / "bolt_drop.urdf"
+    before = urdf.read_bytes()
+    args = [a.format(gait=tmp_path / "gait.json", urdf=urdf, dir=tmp_path) for a in argv]
+    proc = _run(args[0], *args[1:], cwd=tmp_path)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert urdf.read_bytes() == before
+
+
+def test_a_robots_urdf_is_written_only_with_its_gait(tmp_path: Path) -> None:
+    """Refused after the reduction (an unreachable Dask scheduler): no folder, no URDF; an
+    interrupted solve keeps the previous URDF that the previous gait.json names."""
+    proc = _run(
+        "optimize",
+        "--robot",
+        "bolt",
+        "--period",
+        "0.5,0.6",
+        "--dask",
+        "tcp://127.0.0.1:1",
+        "--out",
+        "fresh",
+        "--quiet",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 2 and not (tmp_path / "fresh").exists(), proc.stderr
+    assert (
+        _run("optimize", "--robot", "bolt", "--out", "o", "--quiet", cwd=tmp_path).returncode == 0
+    )
+    before = {p.name: p.read_bytes() for p in (tmp_path / "o").iterdir()}
+    script = (
+        "import sys, pinbiped.optimize as o\n"
+        "def stop(*a, **k): raise KeyboardInterrupt\n"
+        "o.solve_problem = stop\n"
+        "sys.exit(o.main(sys.argv[1:]))\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", script, "--robot", "bolt", "--trunk", "lump", "--out", "o"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 130, run.stderr
+    assert "bolt_lump.urdf" not in {p.name for p in (tmp_path / "o").iterdir()}
+    assert {p.name: p.read_bytes() for p in (tmp_path / "o").iterdir()} == before

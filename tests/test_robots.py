@@ -345,7 +345,7 @@ def test_the_cli_reduces_a_whole_robot_and_refuses_bad_legs(tmp_path: Path) -> N
         "--leg leg_left_4_joint,leg_left_3_joint": "does not hang below 'leg_left_4_joint'",
         "--leg leg_left_2_joint,leg_left_4_joint": "not parallel to 'leg_left_2_joint''s",
         "--leg a": "expected HIP,KNEE[,ANKLE] joint names, got 1",
-        f"--leg {left} --posture nope=1": "--posture: no one-angle joint 'nope'",
+        f"--leg {left} --posture nope=1": "--posture: no revolute joint 'nope'",
         f"--leg {left} --posture leg_right_1_joint=x": "expected JOINT=RADIANS",
         f"--other-leg {right}": "--other-leg is for --leg",
     }
