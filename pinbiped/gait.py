@@ -344,6 +344,7 @@ def _check_tolerances(model: dict[str, Any]) -> None:
         and isinstance(a["unit"], str)
         and isinstance(a["amount"], (int, float))
         and not isinstance(a["amount"], bool)
+        and bool(np.isfinite(a["amount"]))
         for a in made
     ):
         raise _MalformedError('model.adjustments must be a list of {"what", "amount", "unit"}')

@@ -26,7 +26,7 @@ import numpy as np
 from .cli import Parser, command, html_path, report
 from .errors import InputError, PinbipedError
 from .gait import Gait
-from .viewer import DEFAULT_STEPS, GaitScene, RobotScene, meshcat_server
+from .viewer import DEFAULT_STEPS, SPEED_RANGE, GaitScene, RobotScene, meshcat_server
 
 if TYPE_CHECKING:
     import meshcat
@@ -175,6 +175,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if steps > MAX_VIEW_STEPS:
             raise InputError(f"--steps {steps}: at most {MAX_VIEW_STEPS} steps are shown")
         speed = _positive_float("--speed", args.speed)
+        if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
+            raise InputError(
+                f"--speed {speed:g}: expected {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g}"
+            )
         inputs = Gait.read(args.gait).inputs(args.gait)
         if args.urdf is not None:
             inputs += (Path(args.urdf),)

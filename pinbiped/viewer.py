@@ -578,9 +578,13 @@ def write_html(
     return GaitScene(gait, steps=steps, urdf=urdf).write_html(path, speed)
 
 
+SPEED_RANGE = (1e-3, 1e3)  # playback rates: slower or faster shows nothing useful
+
+
 def _check_speed(speed: float) -> float:
-    if not (isinstance(speed, (int, float)) and np.isfinite(speed) and speed > 0):
-        raise InputError(f"speed must be a positive number, got {speed!r}")
+    lo, hi = SPEED_RANGE
+    if not (isinstance(speed, (int, float)) and np.isfinite(speed) and lo <= speed <= hi):
+        raise InputError(f"speed must be a number in [{lo:g}, {hi:g}], got {speed!r}")
     return float(speed)
 
 

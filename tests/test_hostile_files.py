@@ -184,6 +184,7 @@ MALFORMED = [
     ("model.tolerances", {"axis": 1.0, "mirror": 1e-3}, "axis tolerance must be"),
     ("model.tolerances", [1e-4, 1e-3], "model.tolerances"),
     ("model.adjustments", [{"what": 1, "amount": 0, "unit": "rad"}], "model.adjustments"),
+    ("model.adjustments", [{"what": "x", "amount": float("nan"), "unit": "rad"}], "adjustments"),
 ]
 
 
@@ -462,3 +463,10 @@ def test_a_robots_urdf_is_written_only_with_its_gait(tmp_path: Path) -> None:
     assert run.returncode == 130, run.stderr
     assert "bolt_lump.urdf" not in {p.name for p in (tmp_path / "o").iterdir()}
     assert {p.name: p.read_bytes() for p in (tmp_path / "o").iterdir()} == before
+
+
+@pytest.mark.parametrize("speed", ["1e-300", "1e9"])
+def test_an_absurd_playback_speed_is_refused(tmp_path: Path, gait_file: Path, speed: str) -> None:
+    proc = _run("view", str(gait_file), "--speed", speed, "--html", "v.html", cwd=tmp_path)
+    assert proc.returncode == 2 and f"--speed {float(speed):g}: expected" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
