@@ -177,8 +177,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PinbipedError as exc:
         return report("pinbiped.export", exc)
     if not args.quiet:
-        rows = len(columns["t"])
-        print(f"wrote {args.out} ({fmt}: {rows} samples of {len(columns['joint_names'])} joints)")
+        rows, joints = len(columns["t"]), len(columns["joint_names"])
+        robot = len(columns.get("robot_joint_names", ()))
+        whole = f" and the robot's {robot}" if robot else ""
+        print(f"wrote {args.out} ({fmt}: {rows} samples of {joints} joints{whole})")
     return 0
 
 

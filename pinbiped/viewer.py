@@ -523,13 +523,13 @@ class RobotScene(GaitScene):
 
     def _extent(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (x, z) of the robot's joints and visuals and the 4-link points over
-        the walk, with a tenth of the robot's height above it for the head [m]."""
+        the walk, with a fifth of the robot's height above it for the head [m]."""
         lo, hi = super()._extent()
         for key in range(0, len(self.walk.time), 5):
             for pose in self.placements(key).values():
                 x, _, z = pose[:3, 3]
                 lo, hi = np.minimum(lo, [x, z]), np.maximum(hi, [x, z])
-        return lo, hi + np.array([0.0, 0.1 * (hi[1] - lo[1])])
+        return lo, hi + np.array([0.0, 0.2 * (hi[1] - lo[1])])
 
     def _ground_width(self) -> float:
         """Under both feet: twice the robot's widest joint from the plane, and 10 cm [m]."""
