@@ -710,25 +710,38 @@ def _talos() -> str:
 SNIPPETS = (Snippet("talos", "README.md", _talos),)
 
 
-def check_snippet(doc: str, snippet: Snippet) -> tuple[str, list[str]]:
-    """The doc with the snippet rewritten, and the lines that differ."""
-    head, tail = f"<!-- snippet: {snippet.name} -->\n", "<!-- /snippet -->"
+def _marked(doc: str, kind: str, name: str) -> tuple[int, int] | None:
+    """Start and end of the text between ``<!-- KIND: NAME -->`` and ``<!-- /KIND -->``."""
+    head = f"<!-- {kind}: {name} -->\n"
     start = doc.find(head)
     if start < 0:
-        return doc, [f"{snippet.doc}: no <!-- snippet: {snippet.name} --> block"]
+        return None
     body = start + len(head)
-    end = doc.index(tail, body)
-    new = snippet.compute()
-    old_lines, new_lines = doc[body:end].splitlines(), new.splitlines()
+    return body, doc.index(f"<!-- /{kind} -->", body)
+
+
+def _differing_lines(where: str, old: str, new: str) -> list[str]:
+    """The lines of ``old`` and ``new`` that do not agree as output lines (and a line count
+    that differs), each named with ``where``."""
+    old_lines, new_lines = old.splitlines(), new.splitlines()
     problems = [
-        f"{snippet.doc} [{snippet.name}]: doc {a!r}\n    now {b!r}"
+        f"{where}: doc {a!r}\n    now {b!r}"
         for a, b in zip(old_lines, new_lines, strict=False)
         if not _lines_agree(a, b)
     ]
     if len(old_lines) != len(new_lines):
-        problems.append(
-            f"{snippet.doc} [{snippet.name}]: {len(old_lines)} lines, {len(new_lines)} now"
-        )
+        problems.append(f"{where}: {len(old_lines)} lines in the doc, {len(new_lines)} now")
+    return problems
+
+
+def check_snippet(doc: str, snippet: Snippet) -> tuple[str, list[str]]:
+    """The doc with the snippet rewritten, and the lines that differ."""
+    span = _marked(doc, "snippet", snippet.name)
+    if span is None:
+        return doc, [f"{snippet.doc}: no <!-- snippet: {snippet.name} --> block"]
+    body, end = span
+    new = snippet.compute()
+    problems = _differing_lines(f"{snippet.doc} [{snippet.name}]", doc[body:end], new)
     return (doc[:body] + new + doc[end:] if problems else doc), problems
 
 
@@ -783,12 +796,10 @@ def _benchmark_output(command: str) -> str:
 
 def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
     """The doc with the table block rewritten from a fresh run, and the rows that differ."""
-    head, tail = f"<!-- table: {table.name} -->\n", "<!-- /table -->"
-    start = doc.find(head)
-    if start < 0:
+    span = _marked(doc, "table", table.name)
+    if span is None:
         return doc, [f"{table.doc}: no <!-- table: {table.name} --> block"]
-    body = start + len(head)
-    end = doc.index(tail, body)
+    body, end = span
     old = doc[body:end].rstrip("\n")
     new = _pick(_benchmark_output(table.command), old.splitlines()[0])
     if not new:
@@ -880,14 +891,7 @@ def check_block(doc: str, block: Block, output: str) -> tuple[str, list[str]]:
         return doc, [f"{block.doc}: no output block of `{block.command}`"]
     body = start + len(head)
     end = doc.index("```", body)
-    old, new = doc[body:end].splitlines(), output.splitlines()
-    problems = [
-        f"{block.doc} [{block.name}]: doc {a!r}\n    now {b!r}"
-        for a, b in zip(old, new, strict=False)
-        if not _lines_agree(a, b)
-    ]
-    if len(old) != len(new):
-        problems.append(f"{block.doc} [{block.name}]: {len(old)} lines in the doc, {len(new)} now")
+    problems = _differing_lines(f"{block.doc} [{block.name}]", doc[body:end], output)
     if not problems:  # keep the doc's run (its solver seconds) when the numbers agree
         return doc, []
     return doc[:body] + output + doc[end:], problems
@@ -900,14 +904,7 @@ def check_generated(doc: str, name: str) -> tuple[str, list[str]]:
         argv = [sys.executable, str(ROOT / "examples" / "reproduce_paper.py"), "--out", tmp]
         subprocess.run([*argv, "--quiet"], cwd=tmp, capture_output=True, timeout=1800, check=True)
         new = (Path(tmp) / "REPRODUCTION.md").read_text()
-    old_lines, new_lines = doc.splitlines(), new.splitlines()
-    problems = [
-        f"{name}: doc {a!r}\n    now {b!r}"
-        for a, b in zip(old_lines, new_lines, strict=False)
-        if not _lines_agree(a, b)
-    ]
-    if len(old_lines) != len(new_lines):
-        problems.append(f"{name}: {len(old_lines)} lines in the doc, {len(new_lines)} now")
+    problems = _differing_lines(name, doc, new)
     return (new if problems else doc), problems
 
 

@@ -94,15 +94,14 @@ def export_columns(gait_path: str | Path, steps: int, rate: float) -> dict[str, 
     for k, name in enumerate(names):
         for prefix, values in (("q", q), ("dq", dq), ("ddq", ddq), ("tau", tau)):
             columns[f"{prefix}_{name}"] = values[:, k]
-    hip = np.array(
-        [biped.points(th)[2] for th in problem.basis.evaluate(problem.coefficients(x), local, 0)]
-    )
-    columns["hip_x"], columns["hip_z"] = hip[:, 0] + foot[:, 0], hip[:, 1] + foot[:, 1]
+    theta = [problem.basis.evaluate(problem.coefficients(x), local, d) for d in range(3)]
+    links = biped.link_vectors_at(theta[0])  # (count, 4, 2): stance shank, stance thigh, ...
+    hip = links[:, 0] + links[:, 1] + foot
+    columns["hip_x"], columns["hip_z"] = hip[:, 0], hip[:, 1]
     columns["joint_names"] = np.array(names)
     columns["touchdown_times"] = period * np.arange(1, steps + 1)
     if robot and isinstance(origin, dict):
-        theta = [problem.basis.evaluate(problem.coefficients(x), local, d) for d in range(3)]
-        u = problem.torques(local, x)
+        u = biped.torques_to_paper(tau)
         whole = _robot_columns(origin, theta, u, step % 2)
         columns |= whole
         columns["robot_joint_names"] = np.array([k[2:] for k in whole if k.startswith("q_")])

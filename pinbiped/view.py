@@ -76,12 +76,12 @@ def _parser() -> argparse.ArgumentParser:
 BODIES = ("auto", "robot", "model")
 
 
-def _scene_class(gait_path: str, body: str) -> type[GaitScene]:
+def _scene_class(gait: Gait, body: str) -> type[GaitScene]:
     if body == "model":
         return GaitScene
     if body == "robot":
         return RobotScene
-    origin = Gait.read(gait_path).model.get("reduced_from")
+    origin = gait.model.get("reduced_from")
     return RobotScene if isinstance(origin, dict) and origin.get("other_leg") else GaitScene
 
 
@@ -179,11 +179,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise InputError(
                 f"--speed {speed:g}: expected {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g}"
             )
-        inputs = Gait.read(args.gait).inputs(args.gait)
+        gait = Gait.read(args.gait)
+        inputs = gait.inputs(args.gait)
         if args.urdf is not None:
             inputs += (Path(args.urdf),)
         args.html = html_path(args.html, Path(args.gait).with_name("gait.html"), inputs)
-        scene = _scene_class(args.gait, args.body).from_file(args.gait, steps, urdf=args.urdf)
+        scene = _scene_class(gait, args.body).from_file(args.gait, steps, urdf=args.urdf)
     except PinbipedError as exc:
         return report("pinbiped.view", exc)
     try:

@@ -89,20 +89,10 @@ def test_exported_angles_and_torques_are_the_urdfs_own(solved: Path, tmp_path: P
 
 
 def test_csv_holds_the_same_columns(solved: Path, tmp_path: Path) -> None:
-    out = tmp_path / "traj.csv"
-    assert (
-        run_command(
-            "export", str(solved), "--rate", "200", "--out", str(out), cwd=tmp_path
-        ).returncode
-        == 0
-    )
-    npz = tmp_path / "traj.npz"
-    assert (
-        run_command(
-            "export", str(solved), "--rate", "200", "--out", str(npz), cwd=tmp_path
-        ).returncode
-        == 0
-    )
+    out, npz = tmp_path / "traj.csv", tmp_path / "traj.npz"
+    for path in (out, npz):
+        done = run_command("export", str(solved), "--rate", "200", "--out", str(path), cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
     cols = dict(np.load(npz))
     with out.open() as fh:
         rows = list(csv.reader(fh))
