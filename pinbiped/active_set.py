@@ -14,7 +14,14 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["ACTIVE_RATIO", "Constraints", "activity", "check_active", "guess_active"]
+__all__ = [
+    "ACTIVE_RATIO",
+    "ConstrainedProblem",
+    "Constraints",
+    "activity",
+    "check_active",
+    "guess_active",
+]
 
 # An inequality with slack s and multiplier λ is taken as active if s < ACTIVE_RATIO λ,
 # λ the multiplier of the solver's scaled objective J / J(x0) (pinbiped.solver._Scaled):
@@ -32,13 +39,33 @@ class ConstrainedProblem(Protocol):
 
     n_x: int
 
-    def equality(self, x: np.ndarray) -> np.ndarray: ...
-    def equality_jacobian(self, x: np.ndarray) -> np.ndarray: ...
-    def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray: ...
-    def inequality(self, x: np.ndarray) -> np.ndarray: ...
-    def inequality_jacobian(self, x: np.ndarray) -> np.ndarray: ...
-    def inequality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray: ...
-    def linear_constraints(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]: ...
+    def equality(self, x: np.ndarray) -> np.ndarray:
+        """The nonlinear equalities h(x) = 0 (the impact and the touchdown)."""
+        ...
+
+    def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂h/∂x, (rows, n_x)."""
+        ...
+
+    def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ_k v_k ∇²h_k(x), (n_x, n_x)."""
+        ...
+
+    def inequality(self, x: np.ndarray) -> np.ndarray:
+        """The nonlinear inequalities g(x) >= 0 (toe clearance, physical rows)."""
+        ...
+
+    def inequality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂g/∂x, (rows, n_x)."""
+        ...
+
+    def inequality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ_k v_k ∇²g_k(x), (n_x, n_x)."""
+        ...
+
+    def linear_constraints(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Linear rows as (A, lower, upper): lower <= A x <= upper."""
+        ...
 
 
 class Constraints:
@@ -72,6 +99,7 @@ class Constraints:
         return np.concatenate([self.problem.equality(x), self._a_eq @ x + self._c_eq])
 
     def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂c/∂x of :meth:`equality`: the problem's rows, then the active linear rows."""
         return np.vstack([self.problem.equality_jacobian(x), self._a_eq])
 
     def inequality(self, x: np.ndarray) -> np.ndarray:
@@ -82,6 +110,7 @@ class Constraints:
         return np.concatenate([self.problem.inequality(x), linear])
 
     def inequality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂g/∂x of :meth:`inequality`: the nonlinear rows, then the linear ones."""
         if not self.n_clearance:
             return self._a
         return np.vstack([self.problem.inequality_jacobian(x), self._a])

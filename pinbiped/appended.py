@@ -30,9 +30,11 @@ class AppendedVariable:
         return self.base.equality(y[:-1])
 
     def equality_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """The base problem's ∂c/∂x with a zero column for the appended variable."""
         return self._pad(self.base.equality_jacobian(y[:-1]))
 
     def equality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ v_k ∇²c_k of the base problem, padded with a zero row and column."""
         return self._pad2(self.base.equality_hessian(y[:-1], v))
 
     def _base_linear(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:

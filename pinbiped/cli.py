@@ -46,6 +46,7 @@ class Parser(argparse.ArgumentParser):
         )
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        """A bad argument: one line and exit status 2 (no usage block)."""
         self.exit(2, f"{self.prog}: error: {message}\n")
 
     def add_gait(self) -> None:
@@ -170,7 +171,7 @@ _Main = Callable[..., int]  # a command's main(argv: Sequence[str] | None = None
 
 def take_signals() -> None:
     """Ctrl-C raises KeyboardInterrupt again, as usual, replacing the start-up handler of
-    :mod:`pinbiped._startup` (SIGTERM's is replaced by :func:`interruptible`). Main
+    ``pinbiped._startup`` (SIGTERM's is replaced by :func:`interruptible`). Main
     thread only."""
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:

@@ -29,6 +29,7 @@ class Plan:
 
     @property
     def biped(self) -> Biped:
+        """The biped the plan was solved for."""
         return self.problem.biped
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -101,4 +102,5 @@ class ComputedTorque(Controller):
         return np.asarray(pin.rnea(self.plan.biped.model, self.plan.biped.data, q, v, a))
 
     def describe(self) -> dict[str, object]:
+        """Its settings, for walk.json: the gains kp [1/s²] and kd [1/s]."""
         return {"control": self.name, "kp": self.kp, "kd": self.kd}

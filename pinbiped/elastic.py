@@ -7,8 +7,9 @@ by one variable r >= 0, g_i(x) + r >= 0, keeps the gait's own constraints
 An optimum with r > 0 is a local certificate: no nearby gait meets the
 limits; r is the violation in the rows' scale (a fraction of an effort or a
 velocity limit, rad, m g for the friction rows). The objective has no
-curvature in x, so the solver's scaling (:meth:`gauss_newton_hessian`, used
-for nothing else) is J's Gauss-Newton Hessian, normalised.
+curvature in x, so the solver's scaling
+(:meth:`~pinbiped.problem.GaitProblem.gauss_newton_hessian`, used for nothing else)
+is J's Gauss-Newton Hessian, normalised.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ __all__ = ["ElasticProblem"]
 
 
 class ElasticProblem(AppendedVariable):
-    """y = (x, r): :class:`GaitProblem` with its physical rows relaxed by r."""
+    """y = (x, r): :class:`~pinbiped.problem.GaitProblem` with its physical rows relaxed by r."""
 
     def __init__(self, problem: GaitProblem, x0: np.ndarray) -> None:
         self.base, self.options, self.x0 = problem, problem.options, np.asarray(x0, dtype=float)
@@ -37,14 +38,17 @@ class ElasticProblem(AppendedVariable):
         return np.append(self.x0, max(worst, 0.0) + 0.1)
 
     def objective(self, y: np.ndarray) -> float:
+        """½ r², r = y[-1] the relaxation of the limit rows [-]."""
         return float(0.5 * y[-1] ** 2)
 
     def gradient(self, y: np.ndarray) -> np.ndarray:
+        """∇(½ r²): r in the last entry, zeros elsewhere."""
         out = np.zeros(self.n_x)
         out[-1] = y[-1]
         return out
 
     def hessian(self, y: np.ndarray) -> np.ndarray:
+        """∇²(½ r²): one in the last diagonal entry."""
         out = np.zeros((self.n_x, self.n_x))
         out[-1, -1] = 1.0
         return out
@@ -63,11 +67,13 @@ class ElasticProblem(AppendedVariable):
         return g
 
     def inequality_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """The base rows' ∂g/∂x, and ∂/∂r = 1 on the relaxed (physical) rows."""
         jac = self._pad(self.base.inequality_jacobian(y[:-1]))
         jac[self.n_toe :, -1] = 1.0
         return jac
 
     def inequality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ v_k ∇²g_k of the base rows (r enters linearly), padded."""
         return self._pad2(self.base.inequality_hessian(y[:-1], v))
 
     def linear_constraints(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:

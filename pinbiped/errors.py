@@ -13,7 +13,19 @@ __all__ = [
 
 
 class PinbipedError(Exception):
-    """Base class of every error raised on purpose by pinbiped."""
+    """Base class of every error raised on purpose by pinbiped.
+
+    Its message is one line naming the problem; a command-line tool prints it and
+    exits with status 2 (bad input) or 1 (a solve that did not converge).
+
+    Example:
+        >>> import pinbiped
+        >>> try:
+        ...     pinbiped.GaitOptions(lock_knee="left")
+        ... except pinbiped.PinbipedError as err:
+        ...     print(type(err).__name__)
+        InputError
+    """
 
 
 class ModelError(PinbipedError):

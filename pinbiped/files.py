@@ -1,6 +1,6 @@
 """Files in and out: inputs read with bounds, outputs written atomically.
 
-An input is read only from a regular file of at most :data:`MAX_INPUT_BYTES`
+An input is read only from a regular file of at most ``MAX_INPUT_BYTES``
 (a FIFO, a device or a huge file is refused before reading). An output is
 written beside its destination, then renamed onto it: an interrupted or failed
 write leaves the previous file or nothing (not even the folders it created),

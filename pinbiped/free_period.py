@@ -35,7 +35,7 @@ SIGMA_STEP = 1e-6  # central-difference step in σ = ln(T / T0) of the Hessian's
 
 
 class FreePeriodProblem(AppendedVariable):
-    """A :class:`GaitProblem` at its nominal period T0, with σ = ln(T / T0) appended to x.
+    """A :class:`~pinbiped.problem.GaitProblem` at its nominal period T0, σ = ln(T / T0) appended.
 
     Exposes the interface the solver uses (objective, gradient, Gauss-Newton
     Hessian, constraints and their derivatives, linear constraints,
@@ -105,8 +105,9 @@ class FreePeriodProblem(AppendedVariable):
         return np.asarray(2.0 * np.einsum("nix,niy->xy", jac, jac))
 
     def hessian(self, y: np.ndarray) -> np.ndarray:
-        """d²J/dy²: the x-x block exact as :meth:`GaitProblem.hessian` at T; the σ row
-        and column by central differences of the exact gradient (step ``SIGMA_STEP``)."""
+        """d²J/dy²: the x-x block exact as :meth:`~pinbiped.problem.GaitProblem.hessian` at
+        T; the σ row and column by central differences of the exact gradient (step
+        ``SIGMA_STEP``)."""
         h = self.gauss_newton_hessian(y)
         base, x = self.base, y[:-1]
         tau, _, period = self._evaluate(y)
@@ -136,14 +137,16 @@ class FreePeriodProblem(AppendedVariable):
         return np.hstack([d_x, d_sigma[:, None]])
 
     def inequality_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """∂g/∂y: the base rows' ∂g/∂x and their ∂/∂σ column, σ = ln(T / T0)."""
         rows = [self._physical_jacobian(y)]
         if self.options.clearance:
             rows.insert(0, self._pad(self.base.clearance_jacobian(y[:-1])))
         return np.vstack(rows)
 
     def inequality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The x-x block exact as :meth:`GaitProblem.inequality_hessian` at T; the σ row
-        and column by central differences of the exact Jacobian (step ``SIGMA_STEP``)."""
+        """The x-x block exact as :meth:`~pinbiped.problem.GaitProblem.inequality_hessian`
+        at T; the σ row and column by central differences of the exact Jacobian (step
+        ``SIGMA_STEP``)."""
         base, x = self.base, y[:-1]
         n_toe = len(base.t_clear) if self.options.clearance else 0
         w = v[n_toe:]

@@ -43,7 +43,34 @@ class SolverInfo:
 
 @dataclass
 class Gait:
-    """One optimal periodic gait: the contents of ``gait.json``."""
+    """One optimal periodic gait: the contents of ``gait.json`` (format ``pinbiped.gait/1``).
+
+    Attributes:
+        model: The link parameters, the URDF's path, tolerances and adjustments.
+        problem: The options solved for, the weights, J with the lock torques, the
+            mechanical work [J] and the cost of transport [-].
+        solver: How the solve went (success, iterations, seconds, message).
+        J: The minimised Eq. (7), Σ k_wi ∫ u_i² dt [N² m² s].
+        knots: θ and its first three derivatives at each knot [rad, rad/s, rad/s²,
+            rad/s³]: the exact trajectory.
+        samples: 121 samples over the step: ``t`` [s], ``theta`` [rad], rates,
+            accelerations, ``torque`` u1..u4 [N m], the toe path [m] and the ground
+            reaction on the stance foot [N].
+        impact: The impulse on the new stance toe [N s], link rates before and after
+            [rad/s], the kinetic energy lost [J].
+        verification: The forward-dynamics check of the plan (the paper's Fig. 10).
+        ground: The friction the gait needs and its margins.
+        physical: What binds of the limits, and how much of each the gait uses.
+
+    Example:
+        >>> import pinbiped
+        >>> gait = pinbiped.solve(period=0.6).gait(urdf=str(pinbiped.shipped_urdf()))
+        >>> gait.samples["torque"].shape  # 121 times, u1..u4 [N m]
+        (121, 4)
+        >>> round(gait.impact["kinetic_energy_loss"], 6)  # [J]
+        0.836285
+        >>> gait.write("results/gait.json")  # doctest: +SKIP
+    """
 
     model: dict[str, Any]
     problem: dict[str, Any]
@@ -139,7 +166,7 @@ class Gait:
 
     @classmethod
     def read(cls, path: str | Path) -> Gait:
-        """Read a ``gait.json``; :class:`InputError` if it is not one."""
+        """Read a ``gait.json``; :class:`~pinbiped.errors.InputError` if it is not one."""
         path = Path(path)
         doc = load_json(read_input(path, "gait file"), str(path))
         found = doc.get("format") if isinstance(doc, dict) else None

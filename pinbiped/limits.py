@@ -4,7 +4,7 @@ The 4-link model's joints are roles (stance ankle, stance knee, hip, swing
 knee) that the two legs exchange every step, so a limit of a leg URDF's chain
 joint is a limit of its role, and a whole robot's joint (``--urdf ROBOT --leg``)
 limits every role its leg plays: each robot joint's angle is an affine function
-c·θ + d of the 4-link angles θ in each role (:meth:`RobotMotion.affine`, the
+c·θ + d of the 4-link angles θ in each role (:meth:`~pinbiped.robot_motion.RobotMotion.affine`, the
 trunk upright), its rate c·θ', and its torque one of the 4-link torques u
 (hips ±u3, knees u2 when standing and u4 when swinging, the ankle u1).
 
@@ -57,6 +57,7 @@ class JointLimit:
     velocity: float = np.inf
 
     def as_dict(self) -> dict[str, Any]:
+        """The limit as gait.json's ``problem.limits.joints`` entry (SI units)."""
         return {
             "name": self.name,
             "coefficients": list(self.coefficients),
@@ -68,6 +69,7 @@ class JointLimit:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> JointLimit:
+        """The limit of an :meth:`as_dict` entry; InputError if it is malformed."""
         try:
             c = tuple(float(v) for v in d["coefficients"])
             out = cls(
@@ -127,6 +129,7 @@ class ActuatorLimits:
         return "\n".join(lines)
 
     def as_dict(self) -> dict[str, Any]:
+        """The limits as gait.json's ``problem.limits`` (an infinite bound as null)."""
         return {
             "source": self.source,
             "torque": [_finite_or_none(v) for v in self.torque],
@@ -135,6 +138,7 @@ class ActuatorLimits:
 
     @classmethod
     def from_dict(cls, d: Any) -> ActuatorLimits:
+        """The limits of a gait.json ``problem.limits``; InputError if it is malformed."""
         if not isinstance(d, dict) or "torque" not in d or "joints" not in d:
             raise InputError(f"problem.limits must be an object with torque and joints, got {d!r}")
         if not isinstance(d["joints"], list) or not isinstance(d["torque"], list):

@@ -91,7 +91,18 @@ class Biped:
         source: Where it came from (a path as given, for reports).
         tolerances: How far the URDF may be from the model class (parallel,
             horizontal axes; mirror legs) and still be made exact; the changes
-            made are :attr:`adjustments`.
+            made are ``adjustments``.
+
+    Raises:
+        ModelError: the URDF is not a planar 4-link biped of the paper's class.
+
+    Example:
+        >>> from pinbiped import Biped, shipped_urdf
+        >>> biped = Biped.from_urdf(shipped_urdf())  # the paper's Table 1
+        >>> [(link.length, link.mass, link.inertia) for link in biped.links][:2]  # m, kg, kg m²
+        [(0.45, 0.4, 0.067), (0.45, 0.8, 0.135)]
+        >>> biped.total_mass  # [kg]
+        2.4
     """
 
     def __init__(

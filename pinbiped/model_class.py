@@ -110,7 +110,7 @@ def parse_urdf(xml: str, source: str) -> UrdfRobot:
     are read strictly here (ASCII decimal, finite, three per vector), the
     joints must form a tree from one root, and names must be unique. The
     elements are read as yourdfpy reads them, and what it refuses is refused
-    (:func:`_read_robot`), without importing it (and trimesh, networkx: ~1 s).
+    (``_read_robot``), without importing it (and trimesh, networkx: ~1 s).
     """
     if "<!DOCTYPE" in xml or "<!ENTITY" in xml:
         raise ModelError(f"{source}: DTDs and entities are not supported in a URDF")

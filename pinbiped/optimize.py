@@ -35,10 +35,10 @@ from .model import Biped
 from .paths import shipped_urdf
 from .problem import OBJECTIVES, GaitOptions, GaitProblem
 from .robots import ROBOTS, TRUNK_OPTIONS
-from .solver import MAX_ITERATIONS, Solution, solve, solve_best, solve_problem
+from .solver import MAX_ITERATIONS, solve_best, solve_problem
 from .sweep import SweepLostError, parse_locks, parse_periods, run_sweep, write_sweep
 
-__all__ = ["Solution", "main", "solve", "solve_problem"]
+__all__ = ["main"]
 
 
 # -- command line ---------------------------------------------------------------------

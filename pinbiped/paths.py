@@ -13,7 +13,13 @@ SHIPPED_MODELS = ("biped4", "biped4_rod")
 
 
 def shipped_urdf(name: str = "biped4") -> Path:
-    """Path of a shipped model: ``biped4`` (Table 1 verbatim) or ``biped4_rod``."""
+    """Path of a shipped model: ``biped4`` (Table 1 verbatim) or ``biped4_rod``.
+
+    Example:
+        >>> from pinbiped import shipped_urdf
+        >>> shipped_urdf("biped4_rod").name
+        'biped4_rod.urdf'
+    """
     if name not in SHIPPED_MODELS:
         raise InputError(f"no shipped model {name!r}; choose one of {', '.join(SHIPPED_MODELS)}")
     source_tree = Path(__file__).resolve().parent.parent / "urdf" / f"{name}.urdf"

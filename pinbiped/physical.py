@@ -62,7 +62,7 @@ def friction_ratio(
 
 
 class PhysicalRows:
-    """The rows of :mod:`pinbiped.physical` for one :class:`GaitProblem`.
+    """The rows of :mod:`pinbiped.physical` for one :class:`~pinbiped.problem.GaitProblem`.
 
     Values, Jacobians and Hessians in the problem's x, at a rate scale ρ = T0 / T
     (the free period's: q' = ρ q'_0, q'' = ρ² q''_0 at the same x; 1 otherwise).
@@ -131,7 +131,7 @@ class PhysicalRows:
         self._curvature: tuple[np.ndarray, np.ndarray] | None = None
 
     def forget(self) -> None:
-        """Drop the lagged impact curvature (see :meth:`GaitProblem.forget`)."""
+        """Drop the lagged impact curvature (see :meth:`~pinbiped.problem.GaitProblem.forget`)."""
         self._curvature = None
 
     # -- the rows at one state ----------------------------------------------------------

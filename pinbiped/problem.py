@@ -102,6 +102,17 @@ class GaitOptions:
             check times, the impact's impulse in it, the old stance foot lifting off.
         min_normal_force: F_min [N], the least normal force on the stance foot
             (with ``friction``).
+
+    Raises:
+        InputError: a value out of its range (each names the field and the range).
+
+    Example:
+        >>> from pinbiped import GaitOptions
+        >>> GaitOptions(period=0.5, lock_knee="stance").step_length  # the benchmark's [m]
+        0.35
+        >>> GaitOptions(period=-1.0)
+        Traceback (most recent call last):
+        pinbiped.errors.InputError: period must be a positive number of seconds, got -1.0
     """
 
     period: float = 0.6
@@ -282,7 +293,28 @@ class _Evaluation:
 
 @dataclass
 class GaitProblem:
-    """The benchmark gait problem for one biped and one set of options."""
+    """The benchmark gait problem for one biped and one set of options.
+
+    The decision vector x holds the 7th-order Hermite knot coefficients (Eq. 9-10)
+    left free by the boundary conditions; the objective is J of Eq. (7), the
+    equalities the impact and the foot exchange (Eq. 2-5), the inequalities the
+    toe clearance (and the physical rows of :mod:`pinbiped.physical`). The solver
+    reads ``objective``, ``gradient``, ``hessian``, the constraints and their
+    derivatives.
+
+    Attributes:
+        biped: The biped.
+        options: The problem's settings.
+
+    Example:
+        >>> from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
+        >>> biped = Biped.from_urdf(shipped_urdf())
+        >>> problem = GaitProblem(biped, GaitOptions(period=0.7, step_length=0.4))
+        >>> x0 = problem.initial_guess()
+        >>> sol = solve_problem(problem, x0)
+        >>> sol.info.success, sol.J < problem.objective(x0)
+        (True, True)
+    """
 
     biped: Biped
     options: GaitOptions = field(default_factory=GaitOptions)
@@ -563,7 +595,7 @@ class GaitProblem:
     def equality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Σ_r v_r ∇² equality_r(x).
 
-        Toe rows: exact (see :meth:`_point_hessians`). Rate rows: the impact
+        Toe rows: exact (see ``_point_hessians``). Rate rows: the impact
         map θ'+ = R(θ-) θ'- is linear in θ'-; R's second derivatives are
         forward differences of the exact first derivatives.
         """
@@ -594,6 +626,7 @@ class GaitProblem:
         return np.concatenate([toe, self.physical.values(x)])
 
     def inequality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂g/∂x of :meth:`inequality`, (rows, n) [m per unit of x for the toe rows]."""
         rows = [self.physical.jacobian(x)[0]]
         if self.options.clearance:
             rows.insert(0, self.clearance_jacobian(x))

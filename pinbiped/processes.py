@@ -77,5 +77,5 @@ class _WorkerPool(ProcessPoolExecutor):
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
     """A local process pool whose workers leave Ctrl-C to the parent, end on the pool's
-    SIGTERM and do not outlive the parent (see :func:`_worker_init`)."""
+    SIGTERM and do not outlive the parent (see ``_worker_init``)."""
     return _WorkerPool(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))

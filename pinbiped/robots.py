@@ -1,7 +1,7 @@
 """Sagittal 4-link leg models reduced from example-robot-data robots.
 
 ``robot_table(name)`` turns one leg of a real robot's URDF (as installed by the
-``example-robot-data`` package; nothing is downloaded) into a :class:`LegTable`:
+``example-robot-data`` package; nothing is downloaded) into a :class:`~pinbiped.urdf.LegTable`:
 
 1. Pinocchio loads the full URDF with the root link fixed; every joint except
    the leg's sagittal chain (hip pitch, knee, ankle pitch) is locked at the
@@ -137,7 +137,7 @@ def robot_table(name: str, trunk: str = "drop", leg: str = "left") -> LegTable:
     """The 4-link leg table of an example-robot-data robot (see the module docstring).
 
     Args:
-        name: One of :data:`ROBOTS`.
+        name: One of ``ROBOTS``.
         trunk: "drop" (legs only, hip_mass = 0) or "lump" (the rest of the robot
             as a point mass at the hip).
         leg: Which leg is measured, "left" or "right".

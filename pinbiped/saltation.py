@@ -141,12 +141,12 @@ class StepLinearisation:
 def linearise_step(walker: Walker, y0: np.ndarray) -> StepLinearisation:
     """The passive step map's linearisation at joint state y0, by the variational equations.
 
-    The touchdown time comes from :meth:`Walker.step` (events and clearance
+    The touchdown time comes from :meth:`~pinbiped.walker.Walker.step` (events and clearance
     phases); the state and its transition matrix are then integrated together
     over [0, τ] with the walker's tolerances.
 
     Raises:
-        InputError: the walker's torque law is not :class:`Passive`.
+        InputError: the walker's torque law is not :class:`~pinbiped.control.Passive`.
         SolverError: the step ends in a fall.
     """
     if not isinstance(walker.controller, Passive):
@@ -180,7 +180,7 @@ def step_jacobian(walker: Walker, y0: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """DP (8 x 8) of the passive step map at joint state y0, and P(y0) (see :func:`linearise_step`).
 
     Raises:
-        InputError: the walker's torque law is not :class:`Passive`.
+        InputError: the walker's torque law is not :class:`~pinbiped.control.Passive`.
         SolverError: the step ends in a fall.
     """
     lin = linearise_step(walker, y0)

@@ -149,7 +149,7 @@ class PassiveCycle:
 
     @property
     def spectral_radius(self) -> float:
-        """Largest eigenvalue modulus: the cycle is stable if < 1."""
+        """The largest eigenvalue modulus [-]; the cycle is stable if it is below 1."""
         return float(np.abs(self.eigenvalues).max())
 
     @property

@@ -107,7 +107,23 @@ _Problem = GaitProblem | FreePeriodProblem | WorkProblem
 
 @dataclass(frozen=True)
 class Solution:
-    """A solved problem: the decision vector and how the solver got there."""
+    """A solved problem: the decision vector and how the solver got there.
+
+    Attributes:
+        problem: The problem solved (a :class:`~pinbiped.problem.GaitProblem`, or its
+            free-period or work form).
+        x: The decision vector: the free Hermite knot coefficients [rad, rad/s, ...]
+            (and ln(T / T0) or the slack powers where the problem appends them).
+        info: How the solver got there: ``success``, ``iterations``, ``seconds``,
+            ``message``.
+
+    Example:
+        >>> import pinbiped
+        >>> sol = pinbiped.solve(period=0.6)
+        >>> knots = sol.problem.knots(sol.x)  # (m + 1 knots, 4 derivatives, 4 links)
+        >>> knots.shape
+        (2, 4, 4)
+    """
 
     problem: GaitProblem
     x: np.ndarray
@@ -120,7 +136,7 @@ class Solution:
 
     @property
     def objective(self) -> float:
-        """The minimised objective: J [N² m² s], mechanical work [J] or cost of transport [-]."""
+        """The minimised objective, J [N² m² s], mechanical work [J] or cost of transport [-]."""
         return self.problem.objective(self.x)
 
     def gait(self, urdf: str, verify: bool = True) -> Gait:
@@ -432,7 +448,7 @@ def _attempt(
 def solve_problem(
     problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = MAX_ITERATIONS
 ) -> Solution:
-    """Solve one gait problem from ``x0`` (default: :meth:`GaitProblem.initial_guess`).
+    """Solve one gait problem from ``x0`` (default: its ``initial_guess()``).
 
     A feasible ``x0`` is first polished on the rows it holds with equality.
     Then interior-point trust-constr runs in stages (``RUNS``) until one is
@@ -441,7 +457,7 @@ def solve_problem(
     (eigenvalue floor 1e-8 of the largest, then 1e-2): the first from x0 with
     a small initial barrier and a large trust radius; if it does not finish,
     on from where it stopped, whitened anew; then a milder scaling. The
-    objective's Hessian is exact (:meth:`GaitProblem.hessian`). Each
+    objective's Hessian is exact (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each
     interior-point run stops once its
     barrier is below ``POLISH_BARRIER`` and hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
@@ -450,6 +466,13 @@ def solve_problem(
     Iterations and seconds are the totals of all runs. The work objectives
     start from the torque optimum (whose solve is not counted) unless ``x0``
     is given.
+
+    Example:
+        >>> from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
+        >>> problem = GaitProblem(Biped.from_urdf(shipped_urdf()), GaitOptions(period=0.8))
+        >>> sol = solve_problem(problem)
+        >>> sol.info.success, round(sol.J, 6)
+        (True, 0.178413)
     """
     if needed(problem):
         solution = _solve_continuous(problem, x0, maxiter)
@@ -728,7 +751,7 @@ def solve_best(
 ) -> tuple[Solution, list[tuple[str, float, bool]]]:
     """The lowest objective that converged from the default start and ``restarts`` random ones.
 
-    The random starts are :meth:`GaitProblem.random_starts` (seeded: the same
+    The random starts are :meth:`~pinbiped.problem.GaitProblem.random_starts` (seeded: the same
     in every run). With ``workers`` > 1 they are solved on local processes,
     each loading ``problem``'s model from ``urdf``. Returns the best solution
     (or, if none converged, the default start's) and (start, minimised
@@ -761,7 +784,18 @@ def solve(
 ) -> Solution:
     """Solve the gait problem for a biped (object or URDF path; default Table 1).
 
-    Keyword arguments are :class:`GaitOptions` fields, e.g. ``period=0.5``.
+    Keyword arguments are :class:`~pinbiped.problem.GaitOptions` fields, e.g. ``period=0.5``.
+
+    Example:
+        The paper's benchmark (T = 0.6 s, step 0.35 m), knees free and the stance knee
+        locked (its Fig. 8):
+
+        >>> import pinbiped
+        >>> sol = pinbiped.solve(period=0.6)
+        >>> sol.info.success, round(sol.J, 6)  # J [N² m² s]
+        (True, 0.602883)
+        >>> round(pinbiped.solve(period=0.6, lock_knee="stance").J, 6)
+        0.909648
     """
     if biped is None:
         biped = shipped_urdf()

@@ -89,11 +89,12 @@ class SweepPoint:
 
     @property
     def success(self) -> bool:
+        """Whether its solve converged (``info.success``)."""
         return self.info.success
 
     @property
     def name(self) -> str:
-        """Folder name of its run: ``T0.600_none``."""
+        """The folder name of its run, e.g. ``T0.600_none``."""
         return f"T{self.options.period:.3f}_{self.options.lock_knee}"
 
 

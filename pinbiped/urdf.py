@@ -58,6 +58,11 @@ class Segment:
     Raises:
         InputError: for a non-positive length, mass or inertia, or a centre of
             mass outside the segment (0 <= a <= l).
+
+    Example:
+        >>> from pinbiped import Segment
+        >>> Segment(length=0.45, mass=0.8, com_from_upper_joint=0.15, inertia=0.135)
+        Segment(length=0.45, mass=0.8, com_from_upper_joint=0.15, inertia=0.135, com_forward=0.0)
     """
 
     length: float
@@ -103,6 +108,19 @@ class LegTable:
         hip_mass: Point mass at the hip (pelvis, a lumped trunk), on a link
             ``hip_mass`` fixed to the stance thigh [kg]. A point mass at the
             hip moves with the hip whichever thigh carries it.
+
+    Example:
+        Your own legs, as a URDF and a :class:`~pinbiped.model.Biped`:
+
+        >>> from pinbiped import Biped, LegTable, Segment, biped_urdf
+        >>> legs = LegTable(
+        ...     name="my_legs",
+        ...     thigh=Segment(length=0.5, mass=1.0, com_from_upper_joint=0.2, inertia=0.02),
+        ...     shank=Segment(length=0.5, mass=0.5, com_from_upper_joint=0.2, inertia=0.01),
+        ...     hip_mass=2.0,
+        ... )
+        >>> Biped(biped_urdf(legs)).total_mass  # [kg]
+        5.0
     """
 
     name: str
@@ -260,7 +278,12 @@ def biped_urdf(table: LegTable, reduction: Mapping[str, Any] | None = None) -> s
 
     ``reduction``: where the table was reduced from (:func:`pinbiped.robots.reduction`),
     kept in the URDF as a comment ``<!-- pinbiped-reduction: {JSON} -->`` for the
-    export and the viewer.
+    export and the viewer. ``python -m pinbiped.make_urdf`` writes it to a file.
+
+    Example:
+        >>> from pinbiped.urdf import TABLE1, biped_urdf
+        >>> biped_urdf(TABLE1).startswith("<?xml")
+        True
     """
     import json
 

@@ -36,7 +36,7 @@ START_MARGIN = 0.1  # s starts at |p| + this fraction of max |p| (strictly insid
 
 
 class WorkProblem:
-    """A work or cost-of-transport :class:`GaitProblem` with the slack powers s appended to x.
+    """A work or cost-of-transport :class:`~pinbiped.problem.GaitProblem`, slack powers s appended.
 
     Exposes what the solver uses (objective, gradient, Hessian, the
     constraints and their derivatives, the linear constraints) in y = (x, s).
@@ -80,9 +80,11 @@ class WorkProblem:
         return float(self.cost @ self.split(y)[1])
 
     def gradient(self, y: np.ndarray) -> np.ndarray:
+        """∇ of the linear objective Σ cost·s: zeros for x, ``cost`` for s."""
         return np.concatenate([np.zeros(self.n_base), self.cost])
 
     def hessian(self, y: np.ndarray) -> np.ndarray:
+        """The objective is linear in y: zeros."""
         return np.zeros((self.n_x, self.n_x))
 
     def gauss_newton_hessian(self, y: np.ndarray) -> np.ndarray:
@@ -114,9 +116,11 @@ class WorkProblem:
         return self.base.equality(self.split(y)[0])
 
     def equality_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """The base problem's ∂c/∂x with zero columns for s."""
         return self._pad(self.base.equality_jacobian(self.split(y)[0]))
 
     def equality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ v_k ∇²c_k of the base problem, padded with zeros for s."""
         return self._pad2(self.base.equality_hessian(self.split(y)[0], v))
 
     @property
@@ -133,6 +137,7 @@ class WorkProblem:
         return np.concatenate([self.base.inequality(x), (s - p) / self.p_ref, (s + p) / self.p_ref])
 
     def inequality_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """∂g/∂y: the power rows (s ± p) / p_ref, then the base problem's rows."""
         x, _ = self.split(y)
         _, dp = self._power(x)
         dp, eye = dp / self.p_ref, np.eye(self.n_s) / self.p_ref
@@ -159,4 +164,5 @@ class WorkProblem:
         return [(self._pad(a), lb, ub) for a, lb, ub in self.base.linear_constraints()]
 
     def initial_guess(self) -> np.ndarray:
+        """The base problem's start, lifted: s = |p| at the start (:meth:`lift`)."""
         return self.lift(self.base.initial_guess())

@@ -11,8 +11,9 @@ import pytest
 from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem
 from pinbiped.errors import InputError
 from pinbiped.free_period import FreePeriodProblem
-from pinbiped.optimize import main, solve
+from pinbiped.optimize import main
 from pinbiped.paths import shipped_urdf
+from pinbiped.solver import solve
 
 
 @pytest.fixture(scope="module")

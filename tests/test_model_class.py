@@ -15,8 +15,8 @@ from lxml import etree
 
 from pinbiped.errors import ModelError
 from pinbiped.model import Biped
-from pinbiped.optimize import solve
 from pinbiped.paths import shipped_urdf
+from pinbiped.solver import solve
 from pinbiped.urdf import TABLE1, LegTable, Segment, biped_urdf
 
 

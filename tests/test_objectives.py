@@ -7,8 +7,8 @@ import pytest
 
 from pinbiped import Biped, GaitOptions, GaitProblem
 from pinbiped.errors import InputError
-from pinbiped.optimize import solve
 from pinbiped.problem import GRAVITY
+from pinbiped.solver import solve
 from pinbiped.work_problem import WorkProblem
 
 

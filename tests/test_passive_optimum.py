@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from pinbiped import Biped
-from pinbiped.optimize import solve
 from pinbiped.passive import compass_gait_table
 from pinbiped.shooting import PassiveCycle, find_cycle, passive_walker, symmetric_guess
+from pinbiped.solver import solve
 from pinbiped.urdf import biped_urdf
 
 SLOPE = np.radians(3.0)
