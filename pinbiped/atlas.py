@@ -51,6 +51,7 @@ __all__ = [
     "CELL_FORMAT",
     "FORMAT",
     "cell_name",
+    "curvature_fit",
     "optimal_steps",
     "power_law_fit",
     "run_atlas",
@@ -340,6 +341,33 @@ def power_law_fit(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> dict[str
     }
 
 
+def curvature_fit(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> dict[str, float]:
+    """ln y = ln a + b ln x + c (ln x)² by least squares: is the power law curved?
+
+    Returns c with its confidence interval at ``level`` (Student's t with n - 3
+    degrees of freedom), and the local exponent d ln y / d ln x = b + 2 c ln x at the
+    smallest and the largest x (``b_local_low``, ``b_local_high``). c = 0 is a straight
+    power law; c < 0, an exponent that falls with x.
+    """
+    lx, ly = np.log(np.asarray(x, dtype=float)), np.log(np.asarray(y, dtype=float))
+    n = len(lx)
+    if n < 4:
+        raise InputError("a curved power-law fit needs at least 4 points")
+    design = np.column_stack([np.ones(n), lx, lx**2])
+    coef, *_ = np.linalg.lstsq(design, ly, rcond=None)
+    residual = ly - design @ coef
+    cov = (residual @ residual / (n - 3)) * np.linalg.inv(design.T @ design)
+    half = stats.t.ppf(0.5 + level / 2, n - 3) * np.sqrt(cov[2, 2])
+    _, b, c = map(float, coef)
+    return {
+        "c": c,
+        "c_low": c - half,
+        "c_high": c + half,
+        "b_local_low": b + 2 * c * float(lx.min()),
+        "b_local_high": b + 2 * c * float(lx.max()),
+    }
+
+
 def optimal_steps(
     periods: np.ndarray,
     steps: np.ndarray,
@@ -466,6 +494,8 @@ def write_atlas(
         fit: dict[str, Any] = {"speeds": list(map(float, v)), "steps": list(map(float, s))}
         if len(v) >= 3:
             fit |= power_law_fit(v, s)
+        if len(v) >= 4:
+            fit["curved"] = curvature_fit(v, s)
         fits[name] = fit
     doc = {
         "format": FORMAT,

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem
-from pinbiped.atlas import optimal_steps, power_law_fit
+from pinbiped.atlas import curvature_fit, optimal_steps, power_law_fit
 
 from .conftest import run_command
 
@@ -57,6 +57,23 @@ def test_power_law_fit_on_synthetic_data() -> None:
     noisy = power_law_fit(v, 0.7 * v**0.42 * np.exp(rng.normal(scale=0.02, size=v.size)))
     assert noisy["b_low"] < 0.42 < noisy["b_high"]
     assert noisy["b_high"] - noisy["b_low"] < 0.1
+
+
+def test_curvature_fit_on_synthetic_data() -> None:
+    """A straight power law has c = 0; ln y = 0.5 ln v - 0.3 (ln v)² has c = -0.3 and a
+    local exponent of 0.5 - 0.6 ln v."""
+    v = np.linspace(0.3, 2.0, 15)
+    straight = curvature_fit(v, 0.7 * v**0.42)
+    assert straight["c"] == pytest.approx(0.0, abs=1e-12)
+    assert straight["b_local_low"] == pytest.approx(0.42, abs=1e-12)
+    lv = np.log(v)
+    curved = curvature_fit(v, np.exp(0.5 * lv - 0.3 * lv**2))
+    assert curved["c"] == pytest.approx(-0.3, abs=1e-12)
+    assert curved["b_local_low"] == pytest.approx(0.5 - 0.6 * np.log(0.3), abs=1e-12)
+    assert curved["b_local_high"] == pytest.approx(0.5 - 0.6 * np.log(2.0), abs=1e-12)
+    rng = np.random.default_rng(1)
+    noisy = curvature_fit(v, np.exp(0.5 * lv - 0.3 * lv**2 + rng.normal(scale=0.02, size=15)))
+    assert noisy["c_low"] < -0.3 < noisy["c_high"] < 0.0
 
 
 def test_optimal_steps_on_a_known_bowl() -> None:
