@@ -1,0 +1,116 @@
+"""Execute the tutorial notebook from a clean kernel and store its outputs in place.
+
+The one command that regenerates ``examples/tutorial.ipynb``'s stored outputs,
+from the repository root::
+
+    python examples/run_tutorial.py            # execute, write the notebook back, print the time
+    python examples/run_tutorial.py --check    # execute a copy in a temporary file; exit 1 on error
+
+The notebook runs in a fresh ``python3`` kernel (nbclient) with the working
+directory at the repository root and this checkout first on ``PYTHONPATH``, so
+the kernel imports this ``pinbiped`` whether or not the package is installed.
+Each cell may take at most ``--timeout`` seconds. The notebook is written
+back only if every cell ran, atomically (a temporary file renamed into place).
+Needs ``pip install nbclient nbformat ipykernel``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import nbformat
+from nbclient import NotebookClient
+from nbclient.exceptions import CellExecutionError, CellTimeoutError
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOK = ROOT / "examples" / "tutorial.ipynb"
+KERNEL = "python3"
+CELL_TIMEOUT = 300  # s, per cell; the whole notebook takes well under a minute
+
+
+def kernel_environment() -> None:
+    """This checkout first on the kernel's import path; one BLAS thread (see
+    :func:`pinbiped._startup.single_threaded_blas`). The kernel inherits the environment."""
+    path = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = str(ROOT) if not path else os.pathsep.join([str(ROOT), path])
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+
+
+def execute(source: Path, timeout: int = CELL_TIMEOUT) -> nbformat.NotebookNode:
+    """The notebook at ``source`` executed from a clean kernel, cwd the repository root.
+
+    Raises:
+        CellExecutionError: a cell raised; CellTimeoutError: a cell ran over ``timeout``.
+    """
+    nb = nbformat.read(source, as_version=4)
+    kernel_environment()
+    client = NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name=KERNEL,
+        resources={"metadata": {"path": str(ROOT)}},
+        record_timing=False,  # no timestamps in the stored cells
+    )
+    client.execute()
+    return nb
+
+
+def write_atomically(nb: nbformat.NotebookNode, path: Path) -> None:
+    """Write ``nb`` to a temporary file beside ``path``, then rename it into place
+    (keeping the file's permissions; a new file gets the umask's)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as out:
+            nbformat.write(nb, out)
+        if path.exists():
+            mode = path.stat().st_mode & 0o777
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="execute a copy in a temporary file, write nothing; exit 1 if a cell fails",
+    )
+    p.add_argument("--notebook", type=Path, default=NOTEBOOK, help="the notebook (tutorial)")
+    p.add_argument("--timeout", type=int, default=CELL_TIMEOUT, help="seconds per cell (300)")
+    args = p.parse_args(argv)
+    start = time.perf_counter()
+    try:
+        nb = execute(args.notebook, args.timeout)
+    except (CellExecutionError, CellTimeoutError) as exc:
+        print(f"{args.notebook.name}: a cell failed:\n{exc}", file=sys.stderr)
+        return 1
+    seconds = time.perf_counter() - start
+    if args.check:
+        with tempfile.TemporaryDirectory() as tmp:
+            copy = Path(tmp) / args.notebook.name
+            write_atomically(nb, copy)
+            size = copy.stat().st_size
+        print(f"{args.notebook.name}: every cell ran in {seconds:.1f} s ({size / 1e6:.2f} MB)")
+        return 0
+    write_atomically(nb, args.notebook)
+    size = args.notebook.stat().st_size
+    print(f"wrote {args.notebook.name} in {seconds:.1f} s ({size / 1e6:.2f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
