@@ -65,8 +65,8 @@ nitpick_ignore_regex = [
 
 
 def _copy_tutorial() -> None:
-    """The notebook lives in examples/; Sphinx reads sources only under docs/."""
-    target = HERE / "_tutorial" / "tutorial.ipynb"
+    """The notebook lives in examples/; Sphinx reads only docs/ (the README links here)."""
+    target = HERE / "examples" / "tutorial.ipynb"
     target.parent.mkdir(exist_ok=True)
     shutil.copyfile(ROOT / "examples" / "tutorial.ipynb", target)
 

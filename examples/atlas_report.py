@@ -140,6 +140,7 @@ def main() -> None:
         "--reuse", action="store_true", help="use the atlases of an earlier run in --results"
     )
     args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
     rows, lines = [], []
     pairs = (
         [tuple(p.split(":")) for p in args.pairs.split(",")]

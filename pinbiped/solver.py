@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 import warnings
 from concurrent.futures import BrokenExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,7 @@ from .active_set import Constraints, activity, check_active, guess_active
 from .adjustments import Tolerances
 from .continuous import MAX_ROUNDS, ROW_TOL, lowest, needed, with_minima
 from .elastic import ElasticProblem
-from .errors import ExecutorError
+from .errors import ExecutorError, InputError
 from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
@@ -139,8 +139,15 @@ class Solution:
         """The minimised objective, J [N² m² s], mechanical work [J] or cost of transport [-]."""
         return self.problem.objective(self.x)
 
-    def gait(self, urdf: str, verify: bool = True) -> Gait:
-        """The full result, as written to ``gait.json``."""
+    def gait(self, urdf: str | None = None, verify: bool = True) -> Gait:
+        """The full result, as written to ``gait.json``.
+
+        Args:
+            urdf: The URDF's path as the file records it (default: where the biped was
+                loaded from, ``problem.biped.source``).
+            verify: Run the forward-dynamics check of the plan (``verification``).
+        """
+        urdf = self.problem.biped.source if urdf is None else urdf
         gait = Gait.from_solution(self.problem, self.x, self.info, urdf)
         if verify:  # the paper's Fig. 10 check, gait.json's "verification"
             gait.verification = confirm_plan(self.problem, self.x)
@@ -784,7 +791,11 @@ def solve(
 ) -> Solution:
     """Solve the gait problem for a biped (object or URDF path; default Table 1).
 
-    Keyword arguments are :class:`~pinbiped.problem.GaitOptions` fields, e.g. ``period=0.5``.
+    Keyword arguments are :class:`~pinbiped.problem.GaitOptions` fields, e.g. ``period=0.5``;
+    with ``options`` too, they replace those fields of ``options``.
+
+    Raises:
+        InputError: a keyword that is not a field of GaitOptions, or a value out of range.
 
     Example:
         The paper's benchmark (T = 0.6 s, step 0.35 m), knees free and the stance knee
@@ -801,6 +812,10 @@ def solve(
         biped = shipped_urdf()
     if not isinstance(biped, Biped):
         biped = Biped.from_urdf(biped)
-    if options is None:
-        options = GaitOptions(**kwargs)  # type: ignore[arg-type]
+    unknown = sorted(set(kwargs) - {f.name for f in fields(GaitOptions)})
+    if unknown:
+        raise InputError(
+            f"solve() has no option {', '.join(unknown)}: the options are GaitOptions' fields"
+        )
+    options = replace(options or GaitOptions(), **kwargs)  # type: ignore[arg-type]
     return solve_problem(GaitProblem(biped, options))

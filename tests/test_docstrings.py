@@ -28,9 +28,10 @@ def test_the_docstring_examples_hold(name: str) -> None:
 def test_the_main_names_have_examples() -> None:
     """The names a script starts from show how (the API reference's examples)."""
     finder = doctest.DocTestFinder(recurse=False)
+    names = ("Biped", "Gait", "GaitOptions", "GaitProblem", "LegTable", "solve", "solve_problem")
     without = [
         n
-        for n in ("Biped", "Gait", "GaitOptions", "GaitProblem", "LegTable", "solve", "solve_problem")
+        for n in names
         if not any(t.examples for t in finder.find(getattr(pinbiped, n), n, globs={}))
     ]
     assert not without
