@@ -28,12 +28,13 @@ ROOT = Path(__file__).resolve().parent.parent
 HUMAN_EXPONENT = 0.42  # Grieve (1968), as reproduced by Kuo (2001)
 MODELS = {
     # name: (optimize's model options, periods [s], step lengths [m])
-    # Steps from 0.1 m: the least cost per distance of every model lies at or below
-    # 0.2 m at the slower speeds (the human model's near 0.12-0.16 m at T = 0.73 s).
-    "table1": ([], (0.4, 1.3), (0.1, 0.6)),
-    "rod": (["--urdf", "urdf/biped4_rod.urdf"], (0.4, 1.3), (0.1, 0.6)),
-    "human_drop": (["--robot", "human"], (0.4, 1.3), (0.1, 0.6)),
-    "human_lump": (["--robot", "human", "--trunk", "lump"], (0.4, 1.3), (0.1, 0.6)),
+    # Periods from 0.2 s and steps from 0.1 m: on a grid from 0.4 s and 0.2-0.3 m the least
+    # cost per distance of the human and rod models lay at its short edge at every speed
+    # (the human model's least at 0.8 m/s is near T = 0.37 s, step 0.3 m).
+    "table1": ([], (0.2, 1.3), (0.1, 0.6)),
+    "rod": (["--urdf", "urdf/biped4_rod.urdf"], (0.2, 1.3), (0.1, 0.6)),
+    "human_drop": (["--robot", "human"], (0.2, 1.3), (0.1, 0.6)),
+    "human_lump": (["--robot", "human", "--trunk", "lump"], (0.2, 1.3), (0.1, 0.6)),
 }
 OBJECTIVES = ("torque", "work", "cot")
 # The cost whose least along an iso-speed line is the model's choice of step length:
