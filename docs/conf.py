@@ -74,6 +74,8 @@ def _copy_tutorial() -> None:
 _copy_tutorial()
 
 _log = logging.getLogger("pinbiped.docs")
+# Module data without a ``#:`` comment is left out by autodoc, unseen here:
+# tests/test_docstrings.py checks those comments.
 _DOCUMENTED = ("module", "class", "exception", "function", "method", "property")
 
 
@@ -87,7 +89,13 @@ def _require_docstring(
     """
     if what in _DOCUMENTED and not any(line.strip() for line in lines):
         _log.warning("%s %s has no docstring", what, name, type="pinbiped", subtype="docstring")
-    lines[:] = [line.replace("|", "\\|") for line in lines]
+    lines[:] = [_bars_escaped(line) for line in lines]
+
+
+def _bars_escaped(line: str) -> str:
+    """``|`` as a literal bar outside the line's ````literal```` spans (inside, it is one)."""
+    parts = line.split("``")
+    return "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(parts))
 
 
 def setup(app: Sphinx) -> dict[str, bool]:

@@ -4,7 +4,7 @@ The one command that regenerates ``examples/tutorial.ipynb``'s stored outputs,
 from the repository root::
 
     python examples/run_tutorial.py            # execute, write the notebook back, print the time
-    python examples/run_tutorial.py --check    # execute a copy in a temporary file; exit 1 on error
+    python examples/run_tutorial.py --check    # execute a copy; exit 1 on an error or stale outputs
 
 The notebook runs in a fresh ``python3`` kernel (nbclient) with the working
 directory at the repository root and this checkout first on ``PYTHONPATH``, so
@@ -18,15 +18,21 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import nbformat
-from nbclient import NotebookClient
-from nbclient.exceptions import CellExecutionError, CellTimeoutError
+try:
+    import nbformat
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError
+except ImportError as exc:  # one line, as every command of the project says what is missing
+    raise SystemExit(
+        f"run_tutorial.py: {exc.name} is missing: pip install '.[test]' (nbclient, ipykernel)"
+    ) from None
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "examples" / "tutorial.ipynb"
@@ -82,6 +88,33 @@ def write_atomically(nb: nbformat.NotebookNode, path: Path) -> None:
         raise
 
 
+# Times differ from run to run: "0.11 s", "in 7.0 s" are compared as "<t> s".
+SECONDS = re.compile(r"\b\d+(\.\d+)? s\b")
+
+
+def _texts(nb: nbformat.NotebookNode) -> list[list[str]]:
+    """Per code cell, what it printed and the text of what it showed, times masked."""
+    out = []
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        texts = []
+        for o in cell.outputs:
+            text = o.get("text") or o.get("data", {}).get("text/plain", "")
+            texts.append(SECONDS.sub("<t> s", "".join(text)))
+        out.append(texts)
+    return out
+
+
+def stale_outputs(stored: nbformat.NotebookNode, fresh: nbformat.NotebookNode) -> list[str]:
+    """The cells whose stored text output differs from a fresh run's (times aside)."""
+    diffs = []
+    for k, (old, new) in enumerate(zip(_texts(stored), _texts(fresh), strict=True), start=1):
+        if old != new:
+            diffs.append(f"code cell {k}: stored {old!r}, now {new!r}")
+    return diffs
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument(
@@ -104,7 +137,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             copy = Path(tmp) / args.notebook.name
             write_atomically(nb, copy)
             size = copy.stat().st_size
-        print(f"{args.notebook.name}: every cell ran in {seconds:.1f} s ({size / 1e6:.2f} MB)")
+        stale = stale_outputs(nbformat.read(args.notebook, as_version=4), nb)
+        if stale:
+            print(
+                f"{args.notebook.name}: the stored outputs are not this run's (regenerate them "
+                f"with python examples/run_tutorial.py); the first difference:\n{stale[0]}",
+                file=sys.stderr,
+            )
+            return 1
+        print(
+            f"{args.notebook.name}: every cell ran in {seconds:.1f} s ({size / 1e6:.2f} MB), "
+            "its outputs as stored"
+        )
         return 0
     write_atomically(nb, args.notebook)
     size = args.notebook.stat().st_size

@@ -31,6 +31,7 @@ __all__ = [
 # polish; 1e-2 took 851 iterations on the 13 cases of tests/test_solver_cases.py and the
 # benchmark table against 921 for 3e-3 (rods at 0.65 s: 142 against 195), and 23138
 # against 22876 on the 152 of benchmarks/bench_options.py.
+#: An inequality is taken as active if its slack is below this times its multiplier [-].
 ACTIVE_RATIO = 1e-2
 
 

@@ -52,8 +52,12 @@ __all__ = [
     "straighten_axes",
 ]
 
-AXIS_TOLERANCE = 1e-4  # rad: 5-digit π (1.0e-5) and iCub (9e-6) pass tenfold; 3.142 (5.8e-4) not
-MIRROR_TOLERANCE = 1e-3  # relative: rounding to 5 digits stays below 3e-4; 5 % longer legs fail
+#: Axes this close to parallel are made exact [rad] (5-digit π, 1.0e-5, and iCub, 9e-6,
+#: pass tenfold; 3.142, 5.8e-4, does not).
+AXIS_TOLERANCE = 1e-4
+#: Legs this close to mirror images are made exact [relative] (rounding to 5 digits
+#: stays below 3e-4; 5 % longer legs fail).
+MIRROR_TOLERANCE = 1e-3
 _INERTIA_FACTOR = 10.0  # inertias get ten times the mirror tolerance
 _NEGLIGIBLE_ANGLE = 1e-12  # rad: smaller tilts are rounding (π to 16 digits), left as they are
 _NEGLIGIBLE_MIRROR = 1e-9  # relative: smaller leg differences are rounding, left as they are

@@ -58,7 +58,9 @@ __all__ = [
     "write_atlas",
 ]
 
+#: The ``format`` of ``atlas.json``.
 FORMAT = "pinbiped.atlas/1"
+#: The ``format`` of a cell's file in an atlas' ``cells/`` folder.
 CELL_FORMAT = "pinbiped.atlas-cell/1"
 MAX_CELLS = 10_000
 MAX_ROUNDS = 10  # rounds of re-solves from the neighbours

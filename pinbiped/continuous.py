@@ -26,9 +26,12 @@ if TYPE_CHECKING:
 
 __all__ = ["DEPTH_TOL", "MAX_ROUNDS", "ROW_TOL", "lowest", "needed", "toe_heights", "with_minima"]
 
-DEPTH_TOL = 1e-9  # m: an interior minimum of the toe height lower than -this is added
-ROW_TOL = 1e-5  # the same for a physical row (scaled: a fraction of a limit, of m g, rad)
-MAX_ROUNDS = 20  # solves with added times before the solve is reported as not converged
+#: An interior minimum of the toe height lower than -this is added as a check time [m].
+DEPTH_TOL = 1e-9
+#: The same for a physical row, in its scale (a fraction of a limit, of m g, rad).
+ROW_TOL = 1e-5
+#: solves with added times before the solve is reported as not converged
+MAX_ROUNDS = 20
 GRID = 40  # points per check interval of the search for minima
 # Grid minima below these are refined: on the benchmark's grid (T / 960) a toe with 100 m/s²
 # of vertical acceleration dips 5e-6 m between grid points, a row with a curvature of

@@ -17,6 +17,7 @@ from .problem import GaitProblem
 
 __all__ = ["CONTROLS", "ComputedTorque", "Controller", "FeedForward", "Passive", "Plan"]
 
+#: The torque laws of the forward simulation (``--control``).
 CONTROLS = ("feedforward", "feedback", "passive")
 
 

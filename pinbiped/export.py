@@ -45,8 +45,10 @@ from .simulate import MAX_WALK_STEPS, load_plan
 
 __all__ = ["FORMATS", "MAX_VALUES", "export_columns", "main"]
 
+#: The file formats of the joint trajectories (``--format``).
 FORMATS = ("csv", "npz")
-MAX_VALUES = 5_000_000  # samples x columns: ~40 MB in NPZ, ~120 MB of CSV text
+#: The most samples times columns written (about 40 MB in NPZ, 120 MB of CSV text).
+MAX_VALUES = 5_000_000
 MAX_RATE = 100_000.0  # Hz
 _ROBOT_JOINTS_BOUND = 64  # a whole robot's joints counted for the size bound (Talos: 32)
 

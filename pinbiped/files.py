@@ -22,7 +22,8 @@ from .errors import InputError, OutputError
 
 __all__ = ["MAX_INPUT_BYTES", "load_json", "read_input", "replacing", "write_json", "write_text"]
 
-MAX_INPUT_BYTES = 64 * 2**20  # the largest URDF, gait, guess or parameter file read
+#: the largest URDF, gait, guess or parameter file read
+MAX_INPUT_BYTES = 64 * 2**20
 
 
 def read_input(path: str | Path, what: str, error: type[Exception] = InputError) -> str:

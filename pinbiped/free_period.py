@@ -31,7 +31,8 @@ from .problem import GaitProblem, rnea_curvature, rnea_derivatives, sandwich
 
 __all__ = ["SIGMA_STEP", "FreePeriodProblem"]
 
-SIGMA_STEP = 1e-6  # central-difference step in σ = ln(T / T0) of the Hessian's σ column
+#: central-difference step in σ = ln(T / T0) of the Hessian's σ column
+SIGMA_STEP = 1e-6
 
 
 class FreePeriodProblem(AppendedVariable):

@@ -23,6 +23,7 @@ from .problem import LOCK_MODES, OBJECTIVES, GaitOptions, GaitProblem
 
 __all__ = ["FORMAT", "Gait", "SolverInfo"]
 
+#: The ``format`` of ``gait.json``.
 FORMAT = "pinbiped.gait/1"
 N_SAMPLES = 121  # includes every check time k T / 24
 

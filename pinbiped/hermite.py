@@ -16,7 +16,8 @@ import numpy as np
 
 __all__ = ["N_DERIV", "HermiteBasis"]
 
-N_DERIV = 4  # θ, θ', θ'', θ''' at each knot
+#: θ, θ', θ'', θ''' at each knot
+N_DERIV = 4
 _DEGREE = 2 * N_DERIV - 1
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "urdf_limits",
 ]
 
+#: The four actuated joints, u1..u4, in the paper's order.
 ROLES = ("stance ankle", "stance knee", "hip", "swing knee")
 
 

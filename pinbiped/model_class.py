@@ -50,6 +50,7 @@ __all__ = [
 ]
 
 N_JOINTS = 4
+#: The frame at the swing leg's toe, which a biped URDF must have.
 TOE_NAME = "swing_toe"
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 

@@ -59,7 +59,9 @@ __all__ = [
     "simplest_walker_table",
 ]
 
+#: The ``format`` of ``passive.json``.
 FORMAT = "pinbiped.passive/1"
+#: The passive walkers of ``python -m pinbiped.passive --model``.
 MODELS = ("compass", "simplest")
 DEFAULT_SLOPE = {"compass": np.radians(3.0), "simplest": 0.009}  # rad
 TINY_MASS = 1e-6  # kg: links a point-mass model has none on (the model class needs m > 0)

@@ -9,6 +9,7 @@ from .errors import InputError
 
 __all__ = ["SHIPPED_MODELS", "shipped_urdf"]
 
+#: The URDFs shipped with the package (``urdf/``).
 SHIPPED_MODELS = ("biped4", "biped4_rod")
 
 

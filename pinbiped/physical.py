@@ -44,7 +44,8 @@ __all__ = ["MARGIN_TOL", "PhysicalRows", "friction_ratio"]
 GRAVITY = 9.81  # m/s², the weight that scales the reaction rows
 ANGLE_STEP = 1e-7  # rad: forward-difference step of the reaction's ∂F/∂s in q
 IMPACT_STEP = 1e-6  # rad: forward-difference step of the impact's ∂E/∂θ
-MARGIN_TOL = 1e-6  # a row this close to 0 (in its scaled units) is reported as binding
+#: a row this close to 0 (in its scaled units) is reported as binding
+MARGIN_TOL = 1e-6
 RATIO_FLOOR = 1e-6  # forces below this share of their scale have no meaningful ratio
 
 

@@ -41,12 +41,15 @@ __all__ = [
     "rnea_derivatives",
 ]
 
+#: The knee locks (``lock_knee``), none, the stance knee (paper Fig. 8) or both (compass).
 LOCK_MODES = ("none", "stance", "both")
-MAX_SLOPE = np.radians(30.0)  # rad
+#: The steepest ground slope accepted, either way [rad].
+MAX_SLOPE = np.radians(30.0)
 PERIOD_RANGE = (0.05, 20.0)  # s: steps outside it are refused (the QPs and the quadrature
 # lose accuracy long before, and a huge period only makes the solver crawl)
 MAX_SEGMENTS = 16  # Hermite subsections; the 8 that reach the passive gait to J ~ 1e-10 suffice
 MAX_RATE = 100.0  # rad/s: the largest link rate accepted in a guess or a perturbation
+#: The objectives, J of Eq. (7), the joints' work [J] and the cost of transport [-].
 OBJECTIVES = ("torque", "work", "cot")
 GRAVITY = 9.81  # m/s², for the cost of transport
 CURVATURE_LAG = 1e-3  # rad: θ(T) may move this far before ∂²R/∂θ² is recomputed

@@ -64,8 +64,11 @@ __all__ = [
     "stored_reduction",
 ]
 
+#: The example-robot-data robots with a built-in reduction (``--robot``).
 ROBOTS = ("human", "bolt")
+#: The trunk dropped, or lumped at the hip as a point mass (``--trunk``).
 TRUNK_OPTIONS = ("drop", "lump")
+#: The robot's leg the 4-link model is reduced from (``--leg``).
 LEGS = ("left", "right")
 
 

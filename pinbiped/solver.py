@@ -50,7 +50,8 @@ __all__ = [
     "solve_problem",
 ]
 
-CONSTRAINT_TOL = 1e-8  # max constraint violation of a converged solution [m, rad/s]
+#: max constraint violation of a converged solution [m, rad/s]
+CONSTRAINT_TOL = 1e-8
 STOP_VIOLATION = 1e-2 * CONSTRAINT_TOL  # the violation a run stops at, with margin
 OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence, times max(1, J)
 ACCEPT_OPTIMALITY = 1e-6  # times max(1, J): a polish's wrong-signed multiplier
@@ -62,6 +63,7 @@ POLISH_ROUNDS = 8  # polish runs (each changes one row, or goes on) before finis
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
 POLISH_ITERATIONS = 40
 POLISH_ROUNDING = 8.0  # a polish may stop at this many sqrt(eps J) of optimality
+#: The default iteration budget of one solve, all its runs together.
 MAX_ITERATIONS = 3000
 WARM_VIOLATION = 1e-6  # a start this feasible is polished on its own active set first
 # An exchange round's start (the last optimum, violating only the rows at the added times)
@@ -114,8 +116,9 @@ class Solution:
             free-period or work form).
         x: The decision vector: the free Hermite knot coefficients [rad, rad/s, ...]
             (and ln(T / T0) or the slack powers where the problem appends them).
-        info: How the solver got there: ``success``, ``iterations``, ``seconds``,
-            ``message``.
+        info: How the solver got there (:class:`~pinbiped.gait.SolverInfo`):
+            ``success``, ``status``, ``message``, ``iterations``, ``seconds``,
+            ``constraint_violation`` [m, rad/s] and ``optimality``.
 
     Example:
         >>> import pinbiped
@@ -474,6 +477,18 @@ def solve_problem(
     start from the torque optimum (whose solve is not counted) unless ``x0``
     is given.
 
+    Args:
+        problem: The problem; its options choose the fixed-period, free-period or work
+            form.
+        x0: The start, in ``problem``'s decision vector (a fixed-period x for a free
+            period is taken at σ = 0).
+        maxiter: The iteration budget of the whole solve, every run and polish together
+            (the work objectives' torque start has a budget of its own).
+
+    Returns:
+        The :class:`Solution`, converged or not (``info.success``; a solve that stops at
+        the budget is returned with the reason in ``info.message``).
+
     Example:
         >>> from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
         >>> problem = GaitProblem(Biped.from_urdf(shipped_urdf()), GaitOptions(period=0.8))
@@ -794,12 +809,22 @@ def solve(
     Keyword arguments are :class:`~pinbiped.problem.GaitOptions` fields, e.g. ``period=0.5``;
     with ``options`` too, they replace those fields of ``options``.
 
+    Args:
+        biped: A :class:`~pinbiped.model.Biped`, or the path of its URDF (default: the
+            shipped Table 1 model, ``shipped_urdf()``).
+        options: The problem (default: the benchmark, ``GaitOptions()``).
+
+    Returns:
+        The :class:`Solution`. A solve that does not converge is returned too, with
+        ``info.success`` False and ``info.message`` saying why and what to try: only
+        bad input raises.
+
     Raises:
         InputError: a keyword that is not a field of GaitOptions, or a value out of range.
 
     Example:
-        The paper's benchmark (T = 0.6 s, step 0.35 m), knees free and the stance knee
-        locked (its Fig. 8):
+        The paper's benchmark (T = 0.6 s, step 0.35 m), knees free and with the stance
+        knee locked (the paper's "without knee flexion"):
 
         >>> import pinbiped
         >>> sol = pinbiped.solve(period=0.6)

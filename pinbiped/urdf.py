@@ -151,6 +151,7 @@ TABLE1_ROD = LegTable(
 )
 """Table 1 with uniform-rod inertias m l^2 / 12 (the table's 10x is likely a slip)."""
 
+#: The shipped leg tables by name.
 PRESETS = {"table1": TABLE1, "table1_rod": TABLE1_ROD}
 """The shipped models by preset name (their URDFs are ``urdf/<table.name>.urdf``)."""
 
@@ -270,7 +271,8 @@ def _revolute(name: str, parent: str, child: str, origin: np.ndarray) -> Joint:
     )
 
 
-REDUCTION_TAG = "pinbiped-reduction:"  # a comment of a reduced robot's URDF: its origin
+#: The tag of the comment in a reduced robot's URDF that records its origin.
+REDUCTION_TAG = "pinbiped-reduction:"
 
 
 def biped_urdf(table: LegTable, reduction: Mapping[str, Any] | None = None) -> str:

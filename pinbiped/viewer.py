@@ -63,7 +63,8 @@ __all__ = [
     "write_html",
 ]
 
-CHROMIUM_FLAGS = (  # headless Chromium rendering meshcat's WebGL in software, as root
+#: headless Chromium rendering meshcat's WebGL in software, as root
+CHROMIUM_FLAGS = (
     "--headless=new",
     "--no-sandbox",
     "--use-angle=swiftshader",
@@ -75,8 +76,10 @@ CHROMIUM_FLAGS = (  # headless Chromium rendering meshcat's WebGL in software, a
     "--disable-extensions",
     "--disable-dev-shm-usage",
 )
-DEFAULT_STEPS = 4  # steps walked before the loop restarts
-REPETITIONS = 1_000_000  # loops of the animation (three.js plays it once by default)
+#: steps walked before the loop restarts
+DEFAULT_STEPS = 4
+#: loops of the animation (three.js plays it once by default)
+REPETITIONS = 1_000_000
 ROOT = "pinbiped"  # meshcat path of the scene, under /meshcat
 GROUND_COLOR = 0x555555
 TOE_PATH_COLOR = 0x2E8B57
@@ -421,7 +424,8 @@ class GaitScene:
         if vis is None:
             with meshcat_server() as temporary:
                 return self.html(speed, temporary)
-        self.show(vis, speed)
+        with _numbered_uuids():
+            self.show(vis, speed)
         return str(vis.static_html())
 
     def write_html(
@@ -567,6 +571,33 @@ def show_gait(
     return scene
 
 
+@contextlib.contextmanager
+def _numbered_uuids() -> Iterator[None]:
+    """meshcat's geometries numbered by name-based UUIDs while a page is built.
+
+    meshcat names each geometry and material by ``uuid.uuid1()``, which holds the
+    machine's network address and the time: a page written with them would carry both,
+    and differ from one run to the next. The numbered ones make the same scene the same
+    page.
+    """
+    import uuid
+
+    import meshcat.geometry
+
+    count = iter(range(1 << 62))
+
+    class _Numbered:
+        @staticmethod
+        def uuid1() -> uuid.UUID:
+            return uuid.uuid5(uuid.NAMESPACE_URL, f"pinbiped-scene/{next(count)}")
+
+    meshcat.geometry.uuid = _Numbered
+    try:
+        yield
+    finally:
+        meshcat.geometry.uuid = uuid
+
+
 def write_html(
     gait: Gait,
     path: str | Path,
@@ -574,7 +605,7 @@ def write_html(
     speed: float = 1.0,
     urdf: str | Path | None = None,
 ) -> Path:
-    """Write a self-contained HTML animation of ``gait`` (works offline from file://)."""
+    """Write a self-contained HTML animation of ``gait`` (it plays offline, from a file)."""
     return GaitScene(gait, steps=steps, urdf=urdf).write_html(path, speed)
 
 

@@ -54,6 +54,7 @@ from .problem import locked_joints
 
 __all__ = ["CLEARANCE_MODES", "Step", "Walker", "return_map", "state_at", "swing_dynamics"]
 
+#: What a swing toe below the ground means for the walker (``--clearance``).
 CLEARANCE_MODES = ("on", "off", "ahead")
 SCUFF_TOLERANCE = 1e-9  # m: toe heights within this of the ground count as on it
 AHEAD_MARGIN = 0.01  # of the leg length: how far ahead the toe must be to arm the touchdown

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import ast
 import doctest
+import importlib
 import inspect
+import pkgutil
 
 import pytest
 
@@ -35,3 +38,45 @@ def test_the_main_names_have_examples() -> None:
         if not any(t.examples for t in finder.find(getattr(pinbiped, n), n, globs={}))
     ]
     assert not without
+
+
+MODULES = sorted(m.name for m in pkgutil.iter_modules(pinbiped.__path__) if m.name[0] != "_")
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_every_name_a_module_exports_is_documented(module: str) -> None:
+    """What the API reference shows: a docstring for each function, class and public
+    method, and a ``#:`` comment (or a docstring below) for each constant."""
+    mod = importlib.import_module(f"pinbiped.{module}")
+    assert (mod.__doc__ or "").strip()
+    source = inspect.getsource(mod)
+    lines, body = source.splitlines(), ast.parse(source).body
+    documented_data = set()
+    for k, node in enumerate(body):
+        if isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            follows = body[k + 1] if k + 1 < len(body) else None
+            string_after = (
+                isinstance(follows, ast.Expr)
+                and isinstance(follows.value, ast.Constant)
+                and isinstance(follows.value.value, str)
+            )
+            if lines[node.lineno - 2].startswith("#:") or string_after:
+                documented_data |= {t.id for t in targets if isinstance(t, ast.Name)}
+    missing = []
+    for name in getattr(mod, "__all__", []):
+        obj = getattr(mod, name)
+        if inspect.isclass(obj) or callable(obj):
+            if not (inspect.getdoc(obj) or "").strip():
+                missing.append(name)
+            members = vars(obj).items() if inspect.isclass(obj) else ()
+            missing += [
+                f"{name}.{k}"
+                for k, v in members
+                if not k.startswith("_")
+                and (callable(v) or isinstance(v, property | classmethod | staticmethod))
+                and not (inspect.getdoc(getattr(obj, k)) or "").strip()
+            ]
+        elif name not in documented_data:
+            missing.append(name)
+    assert not missing, f"pinbiped.{module}: {missing}"

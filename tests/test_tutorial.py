@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import base64
+import html
 import json
+import re
 import subprocess
 import sys
+import uuid
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,6 +44,10 @@ def test_the_stored_outputs_are_of_one_clean_run() -> None:
         assert private not in text
     figures = sum("image/png" in o.get("data", {}) for o in outputs)
     assert figures >= 7  # Fig. 5, 6, 8, 9, 10, the walk and the passive cycle
-    assert any(
-        "<iframe srcdoc=" in "".join(o.get("data", {}).get("text/html", "")) for o in outputs
-    )
+    pages = ["".join(o.get("data", {}).get("text/html", "")) for o in outputs]
+    assert any("<iframe srcdoc=" in page for page in pages)
+    # The scene's commands name no machine: meshcat's uuid1 names hold its network address.
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)", html.unescape("".join(pages)))
+    decoded = b"".join(base64.b64decode(b) for b in blobs).decode("latin-1")
+    names = re.findall(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", decoded)
+    assert names and {uuid.UUID(n).version for n in names} == {5}
