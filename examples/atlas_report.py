@@ -107,8 +107,11 @@ def _row(model: str, objective: str, doc: dict) -> tuple[str, str]:
         verdict = f"it lengthens its steps faster with speed than people do ({HUMAN_EXPONENT})"
     else:
         verdict = f"it lengthens its steps more slowly with speed than people do ({HUMAN_EXPONENT})"
+    middle = float(np.sqrt(min(fit["speeds"]) * max(fit["speeds"])))
+    step = fit["a"] * middle ** fit["b"]
     line = (
-        f"{model}, {objective}: step = {fit['a']:.3f} v^{fit['b']:.3f} over {speeds} m/s; "
+        f"{model}, {objective}: step = {fit['a']:.3f} v^{fit['b']:.3f} over {speeds} m/s "
+        f"(at {middle:.2f} m/s a step of {step:.2f} m in {step / middle:.2f} s); "
         f"{verdict}{at_edge}."
     )
     return row, line
@@ -218,10 +221,12 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   whose cost is a push-off at toe-off plus a cost of forcing the swing leg; a force divided
   by its duration predicts the human relation much better than the mechanical work of
   swinging the leg.
-- **Trajectory-optimised bipeds.** Hardt (TU Darmstadt, about 1999; minimum-energy periodic
-  gaits of a biped without feet, by optimal control): "the optimal size of the step
+- **Trajectory-optimised bipeds.** Hardt et al. (TU Darmstadt, a 2000 Heidelberg
+  report, sim.informatik.tu-darmstadt.de/publ/download/2000-heidelberg; minimum-energy
+  periodic gaits of a biped without feet, by optimal control): "the optimal size of the step
   increases with increasing average forward velocity; all cases yield a roughly linear
-  relationship" (exponent 1).
+  relationship" (exponent 1), and their globally optimal walk, at 12 m/min (0.2 m/s), has
+  "a much smaller step size of 0.1m than the 0.75m witnessed in humans".
 - **This model** has no impulsive push-off (the touchdown is a passive, perfectly inelastic
   collision; the stance ankle's torque u1 acts only during the swing), no foot (a point
   contact), and its cost is the integral of the squared joint torques (or the joints'

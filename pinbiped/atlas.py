@@ -346,7 +346,7 @@ def power_law_fit(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> dict[str
 def curvature_fit(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> dict[str, float]:
     """ln y = ln a + b ln x + c (ln x)² by least squares: is the power law curved?
 
-    Returns c with its confidence interval at ``level`` (Student's t with n - 3
+    Returns a, b and c, c's confidence interval at ``level`` (Student's t with n - 3
     degrees of freedom), and the local exponent d ln y / d ln x = b + 2 c ln x at the
     smallest and the largest x (``b_local_low``, ``b_local_high``). c = 0 is a straight
     power law; c < 0, an exponent that falls with x.
@@ -360,8 +360,10 @@ def curvature_fit(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> dict[str
     residual = ly - design @ coef
     cov = (residual @ residual / (n - 3)) * np.linalg.inv(design.T @ design)
     half = stats.t.ppf(0.5 + level / 2, n - 3) * np.sqrt(cov[2, 2])
-    _, b, c = map(float, coef)
+    ln_a, b, c = map(float, coef)
     return {
+        "a": float(np.exp(ln_a)),
+        "b": b,
         "c": c,
         "c_low": c - half,
         "c_high": c + half,

@@ -440,6 +440,18 @@ def atlas_figures(doc: dict, out: Path, name: str) -> tuple[Path, Path]:
                 label=f"step = {fit['a']:.3g} v^{fit['b']:.2f} "
                 f"[{fit['b_low']:.2f}, {fit['b_high']:.2f}]",
             )
+        bent = fit.get("curved")
+        if bent and "a" in bent:
+            lv = np.log(np.sort(v))
+            ax.plot(
+                np.exp(lv),
+                bent["a"] * np.exp(bent["b"] * lv + bent["c"] * lv**2),
+                "--",
+                color=f"C{n}",
+                lw=1,
+                label=f"curved: local exponent {bent['b_local_low']:.2f} to "
+                f"{bent['b_local_high']:.2f}",
+            )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set(xlabel="speed [m/s]", ylabel="optimal step length [m]", title=f"{name}")

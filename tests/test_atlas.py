@@ -69,6 +69,7 @@ def test_curvature_fit_on_synthetic_data() -> None:
     lv = np.log(v)
     curved = curvature_fit(v, np.exp(0.5 * lv - 0.3 * lv**2))
     assert curved["c"] == pytest.approx(-0.3, abs=1e-12)
+    assert (curved["a"], curved["b"]) == (pytest.approx(1.0, abs=1e-12), pytest.approx(0.5))
     assert curved["b_local_low"] == pytest.approx(0.5 - 0.6 * np.log(0.3), abs=1e-12)
     assert curved["b_local_high"] == pytest.approx(0.5 - 0.6 * np.log(2.0), abs=1e-12)
     rng = np.random.default_rng(1)
