@@ -93,16 +93,21 @@ SECONDS = re.compile(r"\b\d+(\.\d+)? s\b")
 
 
 def _texts(nb: nbformat.NotebookNode) -> list[list[str]]:
-    """Per code cell, what it printed and the text of what it showed, times masked."""
+    """Per code cell: what it printed (the streams joined, since the kernel splits them
+    where it flushes), then the text of each thing it showed; times masked."""
     out = []
     for cell in nb.cells:
         if cell.cell_type != "code":
             continue
-        texts = []
+        streams = {"stdout": "", "stderr": ""}
+        shown = []
         for o in cell.outputs:
-            text = o.get("text") or o.get("data", {}).get("text/plain", "")
-            texts.append(SECONDS.sub("<t> s", "".join(text)))
-        out.append(texts)
+            if o.output_type == "stream":
+                streams[o.name] += "".join(o.text)
+            else:
+                shown.append("".join(o.get("data", {}).get("text/plain", "")))
+        texts = [streams["stdout"], streams["stderr"], *shown]
+        out.append([SECONDS.sub("<t> s", t) for t in texts])
     return out
 
 
