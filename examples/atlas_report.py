@@ -235,10 +235,19 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   large swing that long steps at high speed need, as Kuo's force/time cost does; and without
   a push-off the energy the collision takes, which grows steeply with step length (at a
   fixed step frequency the collision work rate grows as step length⁴: Donelan, Kram & Kuo
-  2002, J. Exp. Biol. 205:3717), is put back by the joints during the swing. The fit's R²
-  and the points of
-  `atlas_table1_power_law.png` show how well a single power law describes the model's choice
-  over the speeds the grid covers, and where the grid's edges (not the model) end it.
+  2002, J. Exp. Biol. 205:3717), is put back by the joints during the swing. The fit's R²,
+  the curvature c and the points of `atlas_table1_power_law.png` show how well a single
+  power law describes the model's choice over the speeds the grid covers, and where the
+  grid's edges (not the model) end it.
+- **Where it agrees and where it does not.** The exponent is the shape of the relation;
+  its scale is another matter. The step and period quoted for each model above, at the
+  middle of its speed range, are short steps at a high step rate, as Hardt et al.'s
+  optimised biped's were: without a push-off, every step's collision costs energy that
+  grows steeply with step length, so the optimum trades longer steps for more of them.
+  People push off with the trailing leg just before the collision, which makes the
+  collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram & Kuo
+  2002's measurements): a model without it can match the exponent and still not the step
+  length.
 
 ![Table 1, torque objective: J per distance and CoT over speed and step](atlas_table1_maps.png)
 
