@@ -31,7 +31,7 @@ from scipy.interpolate import RegularGridInterpolator
 from .adjustments import Tolerances
 from .cli import check_output_dir, command, report, tolerances
 from .errors import ExecutorError, InputError, PinbipedError, SolverError
-from .files import load_json, read_input, write_json
+from .files import load_json, read_input, write_json, write_text
 from .gait import Gait, SolverInfo, _problem_dict
 from .model import Biped
 from .problem import GaitOptions, GaitProblem
@@ -64,6 +64,7 @@ FORMAT = "pinbiped.atlas/1"
 CELL_FORMAT = "pinbiped.atlas-cell/1"
 MAX_CELLS = 10_000
 MAX_ROUNDS = 10  # rounds of re-solves from the neighbours
+SETTLED = ".rounds-settled"  # in cells/: the last round improved no cell
 _REFERENCE = np.array([0.0, 0.0, np.pi, np.pi])  # the links' vertical: stance up, swing down
 
 Key = tuple[float, float]  # (period [s], step length [m])
@@ -184,7 +185,14 @@ def run_atlas(
         if (t, s) not in cells and path.is_file():
             cells[(t, s)] = _read_cell(path, base, base.segments)
 
+    # Written when a round improves no cell, removed when a cell is written: a rerun of a
+    # finished atlas then re-solves nothing (its first round would start every cell from
+    # the same neighbours' optima again).
+    settled = folder / SETTLED
+    rounds_done = settled.is_file() and all(key in cells for key in grid)
+
     def keep(point: SweepPoint) -> None:
+        settled.unlink(missing_ok=True)
         _write_cell(folder, point)
 
     with executor_for(workers, dask_address) as executor:
@@ -203,8 +211,9 @@ def run_atlas(
                 keep(point)
 
             _run(executor, jobs, progress, first)
-            changed = set(grid)  # the cells whose optimum is new since the last round
-            for round_ in range(MAX_ROUNDS):
+            # the cells whose optimum is new since the last round
+            changed = set() if rounds_done else set(grid)
+            for round_ in range(MAX_ROUNDS if changed else 0):
                 jobs, index = [], []
                 for key in grid:
                     if cells.get(key) is None or not _near(key, changed, periods, steps):
@@ -218,6 +227,7 @@ def run_atlas(
                 progress.phase(f"re-solves, round {round_ + 1}", len(jobs))
                 _run(executor, jobs, progress, better)
                 if not improved:
+                    write_text(settled, "no cell improved in the last round\n")
                     break
                 changed = set(improved)
         finally:

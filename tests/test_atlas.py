@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -104,6 +105,33 @@ def test_resume_after_an_interruption_gives_the_same_atlas(atlas: Path, tmp_path
     again, first = _cells(out), _cells(atlas)
     for key, cell in first.items():
         assert again[key]["J"] == pytest.approx(cell["J"], rel=1e-10, abs=0)
+
+
+def test_a_finished_atlas_run_again_solves_nothing(
+    atlas: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Its rounds had settled (no cell improved): a rerun reads the cells and writes the
+    same atlas without a solve; a cell written anew unsettles it."""
+    import pinbiped.atlas as atlas_module
+
+    solves: list[int] = []
+    real = atlas_module._run
+
+    def counted(executor: object, jobs: list, progress: object, finished: object) -> None:
+        solves.append(len(jobs))
+        real(executor, jobs, progress, finished)
+
+    monkeypatch.setattr(atlas_module, "_run", counted)
+    out = tmp_path / "again"
+    shutil.copytree(atlas, out)
+    assert (out / "cells" / atlas_module.SETTLED).is_file()
+    assert atlas_module.main([*GRID, "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    assert sum(solves) == 0
+    again, first = _cells(out), _cells(atlas)
+    assert {k: c["J"] for k, c in again.items()} == {k: c["J"] for k, c in first.items()}
+    next(iter((out / "cells").glob("*.json"))).unlink()  # one cell to solve again
+    assert atlas_module.main([*GRID, "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    assert solves[0] == 0 and solves[1] == 1 and sum(solves[2:]) > 0  # and a round after it
 
 
 def test_unreachable_and_failing_cells_do_not_stop_the_atlas(tmp_path: Path) -> None:
