@@ -64,7 +64,8 @@ def run(
     start = time.perf_counter()
     done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     seconds = time.perf_counter() - start
-    if done.returncode not in (0, 1):
+    if done.returncode not in (0, 1) or not (out / "atlas.json").is_file():
+        # exit 1 is an atlas with cells not converged; without atlas.json it is a failure
         raise SystemExit(f"{' '.join(cmd)}: exit {done.returncode}: {done.stderr.strip()}")
     timing.write_text(f"{seconds:.1f}\n")
     return json.loads((out / "atlas.json").read_text()), seconds
