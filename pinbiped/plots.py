@@ -442,7 +442,7 @@ def atlas_figures(doc: dict, out: Path, name: str) -> tuple[Path, Path]:
             )
         bent = fit.get("curved")
         if bent and "a" in bent:
-            lv = np.log(np.sort(v))
+            lv = np.log(np.geomspace(v.min(), v.max(), 50))
             ax.plot(
                 np.exp(lv),
                 bent["a"] * np.exp(bent["b"] * lv + bent["c"] * lv**2),
