@@ -241,10 +241,14 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   power law describes the model's choice over the speeds the grid covers, and where the
   grid's edges (not the model) end it.
 - **Where it agrees and where it does not.** The exponent is the shape of the relation;
-  its scale is another matter. The step and period quoted for each model above, at the
-  middle of its speed range, are short steps at a high step rate, as Hardt et al.'s
-  optimised biped's were: without a push-off, every step's collision costs energy that
-  grows steeply with step length, so the optimum trades longer steps for more of them.
+  its scale is another matter. Compare the step and period quoted for each model above, at
+  the middle of its speed range, with people's (Hardt et al.'s 0.75 m): the human models
+  take short steps at a high step rate, as Hardt et al.'s optimised biped did. Without a
+  push-off every step's collision costs energy that grows steeply with step length, so the
+  optimum trades longer steps for more of them; Table 1's legs, with ten times the rods'
+  inertias, swing slowly instead (the longest periods of the grid hold its least at many
+  speeds). The work and cost-of-transport rows of a model agree: per cell the two
+  objectives differ by a constant factor, m g times the distance.
   People push off with the trailing leg just before the collision, which makes the
   collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram & Kuo
   2002's measurements): a model without it can match the exponent and still not the step
