@@ -234,7 +234,8 @@ def _lost_reason(exc: BaseException) -> str:
     """One line on how the executor was lost."""
     if isinstance(exc, BrokenExecutor):
         return "a worker process died (killed, or out of memory) mid-sweep"
-    if isinstance(exc, CancelledError):
+    if isinstance(exc, CancelledError) or type(exc).__module__.startswith("distributed"):
+        # a Dask future cancelled, or its connection closed (CommClosedError) mid-fetch
         return "the connection to the Dask scheduler was lost mid-sweep"
     return f"the executor failed mid-sweep ({type(exc).__name__}: {' '.join(str(exc).split())})"
 

@@ -234,8 +234,10 @@ def test_a_lost_dask_scheduler_keeps_the_finished_points(tmp_path: Path) -> None
         )
         from distributed import Client
 
-        with Client(address, timeout=30) as watch:  # until the first point is solved
-            while run.poll() is None and not watch.run_on_scheduler(_points_in_memory):
+        # Until two points are solved: the sweep has then fetched the first (with one, the
+        # scheduler could be killed while the sweep's client was still fetching it).
+        with Client(address, timeout=30) as watch:
+            while run.poll() is None and watch.run_on_scheduler(_points_in_memory) < 2:
                 time.sleep(0.1)
         os.killpg(scheduler.pid, signal.SIGKILL)
         _, err = run.communicate(timeout=120)
