@@ -247,12 +247,12 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   push-off every step's collision costs energy that grows steeply with step length, so the
   optimum trades longer steps for more of them; Table 1's legs, with ten times the rods'
   inertias, swing slowly instead (the longest periods of the grid hold its least at many
-  speeds). The work and cost-of-transport rows of a model agree: per cell the two
-  objectives differ by a constant factor, m g times the distance.
-  People push off with the trailing leg just before the collision, which makes the
-  collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram & Kuo
-  2002's measurements): a model without it can match the exponent and still not the step
-  length.
+  speeds). People push off with the trailing leg just before the collision, which makes
+  the collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram &
+  Kuo 2002's measurements): a model without it can match the exponent and still not the
+  step length.
+- **Work and cost of transport.** A model's two rows agree: per cell the two objectives
+  differ by a constant factor, m g times the distance, so they have the same optimum.
 
 ![Table 1, torque objective: J per distance and CoT over speed and step](atlas_table1_maps.png)
 
