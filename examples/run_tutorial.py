@@ -138,10 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     seconds = time.perf_counter() - start
     if args.check:
-        with tempfile.TemporaryDirectory() as tmp:
-            copy = Path(tmp) / args.notebook.name
-            write_atomically(nb, copy)
-            size = copy.stat().st_size
+        size = len(nbformat.writes(nb).encode())  # the bytes it would be written as
         stale = stale_outputs(nbformat.read(args.notebook, as_version=4), nb)
         if stale:
             print(

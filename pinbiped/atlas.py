@@ -211,9 +211,8 @@ def run_atlas(
                 keep(point)
 
             _run(executor, jobs, progress, first)
-            # the cells whose optimum is new since the last round
-            changed = set() if rounds_done else set(grid)
-            for round_ in range(MAX_ROUNDS if changed else 0):
+            changed = set(grid)  # the cells whose optimum is new since the last round
+            for round_ in range(0 if rounds_done else MAX_ROUNDS):
                 jobs, index = [], []
                 for key in grid:
                     if cells.get(key) is None or not _near(key, changed, periods, steps):

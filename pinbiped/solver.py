@@ -842,5 +842,6 @@ def solve(
         raise InputError(
             f"solve() has no option {', '.join(unknown)}: the options are GaitOptions' fields"
         )
-    options = replace(options or GaitOptions(), **kwargs)  # type: ignore[arg-type]
+    base = GaitOptions() if options is None else options
+    options = replace(base, **kwargs)  # type: ignore[arg-type]
     return solve_problem(GaitProblem(biped, options))

@@ -1,9 +1,13 @@
-"""Shared fixtures: the shipped Table 1 biped and its uniform-rod variant; running a command."""
+"""Shared fixtures: the shipped Table 1 biped and its uniform-rod variant; running a command;
+the names in a meshcat page."""
 
 from __future__ import annotations
 
+import base64
+import re
 import subprocess
 import sys
+import uuid
 from pathlib import Path
 
 import pytest
@@ -38,3 +42,12 @@ def run_command(module: str, *args: str, cwd: Path) -> subprocess.CompletedProce
         text=True,
         timeout=120,
     )
+
+
+def scene_uuid_versions(page: str) -> set[int]:
+    """The UUID versions naming a static meshcat page's geometries (its scene commands are
+    base64 msgpack): 1 is meshcat's uuid1, which holds the machine's network address."""
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)", page)
+    decoded = b"".join(base64.b64decode(b) for b in blobs).decode("latin-1")
+    names = re.findall(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", decoded)
+    return {uuid.UUID(n).version for n in names}

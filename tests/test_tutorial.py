@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import base64
 import html
 import json
-import re
 import subprocess
 import sys
-import uuid
 from pathlib import Path
+
+from .conftest import scene_uuid_versions
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOK = ROOT / "examples" / "tutorial.ipynb"
@@ -47,7 +46,4 @@ def test_the_stored_outputs_are_of_one_clean_run() -> None:
     pages = ["".join(o.get("data", {}).get("text/html", "")) for o in outputs]
     assert any("<iframe srcdoc=" in page for page in pages)
     # The scene's commands name no machine: meshcat's uuid1 names hold its network address.
-    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)", html.unescape("".join(pages)))
-    decoded = b"".join(base64.b64decode(b) for b in blobs).decode("latin-1")
-    names = re.findall(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", decoded)
-    assert names and {uuid.UUID(n).version for n in names} == {5}
+    assert scene_uuid_versions(html.unescape("".join(pages))) == {5}

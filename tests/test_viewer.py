@@ -32,6 +32,8 @@ from pinbiped.model import exchange_angles
 from pinbiped.view import main
 from pinbiped.viewer import CHROMIUM_FLAGS, GaitScene, meshcat_server, show_gait, write_html
 
+from .conftest import scene_uuid_versions
+
 CHROMIUM = Path(os.environ.get("PINBIPED_CHROMIUM", "/usr/lib/chromium/chromium"))
 FLAGS = CHROMIUM_FLAGS  # Playwright makes its own profile (it refuses --user-data-dir)
 TAG = "PINBIPED_TEST_TAG"
@@ -347,16 +349,9 @@ def test_api_html_in_process_leaves_no_server(gait_file: Path, tmp_path: Path, t
 def test_the_page_is_the_same_page_and_names_no_machine(gait_file: Path) -> None:
     """meshcat names geometries by uuid1 (this machine's address and the time): the page
     names them by number instead, so the same scene gives the same bytes."""
-    import base64
-    import re
-    import uuid
-
     first = GaitScene(Gait.read(gait_file), steps=1).html()
     assert GaitScene(Gait.read(gait_file), steps=1).html() == first
-    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", first)
-    decoded = b"".join(base64.b64decode(b) for b in blobs).decode("latin-1")
-    names = re.findall(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", decoded)
-    assert names and {uuid.UUID(n).version for n in names} == {5}
+    assert scene_uuid_versions(first) == {5}
     assert uuid.uuid1().version == 1  # and uuid1 itself is left as it was
 
 
