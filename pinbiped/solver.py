@@ -473,9 +473,11 @@ def solve_problem(
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
     bias; if that set is not confirmed the run is repeated to the end.
-    Iterations and seconds are the totals of all runs. The work objectives
-    start from the torque optimum (whose solve is not counted) unless ``x0``
-    is given.
+    Unless ``x0`` is given, the work objectives start from the torque
+    optimum, a free period from the optimum at its start period, more
+    subsections from the optimum on one subsection (that solve
+    has a budget of its own). Iterations and seconds are the totals of all
+    runs, that solve's included.
 
     Args:
         problem: The problem; its options choose the fixed-period, free-period or work
@@ -483,7 +485,7 @@ def solve_problem(
         x0: The start, in ``problem``'s decision vector (a fixed-period x for a free
             period is taken at σ = 0).
         maxiter: The iteration budget of the whole solve, every run and polish together
-            (the work objectives' torque start has a budget of its own).
+            (the solve of the default start has a budget of its own).
 
     Returns:
         The :class:`Solution`, converged or not (``info.success``; a solve that stops at
@@ -561,19 +563,51 @@ def _solve_fixed(
     maxiter: int,
     warm_violation: float = WARM_VIOLATION,
 ) -> Solution:
-    """:func:`solve_problem` on the problem's check times alone. A start that meets the
+    """:func:`solve_problem` on the problem's check times alone: from ``x0``, or from the
+    optimum of a simpler problem (:func:`_default_start`). A torque solve that ends above
+    that start's J (or fails) is solved from the initial guess too, and the lower kept:
+    Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
+    1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383."""
+    if x0 is not None:
+        return _solve_from(problem, x0, maxiter, warm_violation)
+    x0, prior = _default_start(problem, maxiter)
+    if prior is None:
+        return _solve_from(problem, None, maxiter, warm_violation)
+    what, simpler = prior
+    solved = [simpler, _solve_from(problem, x0, maxiter, warm_violation)]
+    note = f"; started from the optimum of {what}"
+    if problem.options.objective == "torque" and improves(*_kept(simpler), *_kept(solved[1])):
+        solved.append(_solve_from(problem, None, maxiter, warm_violation))
+        note += f", which ended at J = {solved[1].J:.6g}, and from the initial guess"
+    best = solved[1]
+    if len(solved) == 3 and improves(*_kept(solved[2]), *_kept(best)):
+        best = solved[2]
+        note += " (kept, the lower)"
+    counts = ", ".join(f"{s.info.iterations}" for s in solved)
+    info = replace(
+        best.info,
+        message=f"{best.info.message}{note}; iterations of each solve: {counts}",
+        iterations=sum(s.info.iterations for s in solved),
+        seconds=sum(s.info.seconds for s in solved),
+    )
+    return Solution(best.problem, best.x, info)
+
+
+def _kept(solution: Solution) -> tuple[bool, float]:
+    """A solution as :func:`improves` compares it: converged, and its minimised objective."""
+    return solution.info.success, solution.objective
+
+
+def _solve_from(
+    problem: GaitProblem,
+    x0: np.ndarray | None,
+    maxiter: int,
+    warm_violation: float,
+) -> Solution:
+    """One solve from ``x0`` (default: the initial guess). A start that meets the
     equalities and violates no inequality by more than ``warm_violation`` is polished on
     the rows it holds with equality (or violates) first."""
-    if problem.options.objective != "torque" and x0 is None:
-        # The work objectives are flat along torque-free motions and non-smooth where a
-        # joint's power changes sign: start them from the torque optimum.
-        torque = GaitProblem(problem.biped, replace(problem.options, objective="torque"))
-        x0 = solve_problem(torque, maxiter=maxiter).x
     opt = problem.options
-    if opt.segments > 1 and opt.period_bounds is None and x0 is None:
-        # From the optimum on one subsection, which the finer space contains: so more
-        # subsections never raise J (they are C³ at inner knots, a septic is C∞).
-        x0 = _refined(solve_problem(GaitProblem(problem.biped, replace(opt, segments=1))), problem)
     nlp: _Problem = problem
     if opt.period_bounds is not None:
         nlp = FreePeriodProblem(problem)
@@ -712,6 +746,34 @@ def _solve_continuous(problem: GaitProblem, x0: np.ndarray | None, maxiter: int)
         seconds=seconds,
     )
     return Solution(solution.problem, solution.x, info)
+
+
+def _default_start(
+    problem: GaitProblem, maxiter: int
+) -> tuple[np.ndarray | None, tuple[str, Solution] | None]:
+    """The start of a solve given none: the optimum of a simpler problem that leads to the
+    problem's own (what it is, and its solve, whose budget is its own), or None for the
+    problem's ``initial_guess()``."""
+    opt = problem.options
+    if opt.objective != "torque":
+        # The work objectives are flat along torque-free motions and non-smooth where a
+        # joint's power changes sign: start them from the torque optimum.
+        what, simpler = "the torque objective", replace(opt, objective="torque")
+    elif opt.period_bounds is not None:
+        # A free period from the optimum at its start period: on the free-period cases of
+        # benchmarks/bench_options.py the lowest J found by any start (the default start's
+        # free solve ended 72 % higher on Table 1 in 0.3-1.2 s, as high as --restarts 2
+        # needed to reach), in 1978 iterations instead of 2134 in all.
+        what, simpler = f"the fixed period T = {opt.period:g} s", replace(opt, period_bounds=None)
+    elif opt.segments > 1:
+        # From the optimum on one subsection, which the finer space contains: so more
+        # subsections never raise J (they are C³ at inner knots, a septic is C∞).
+        coarse = solve_problem(GaitProblem(problem.biped, replace(opt, segments=1)), None, maxiter)
+        return _refined(coarse, problem), ("one subsection", coarse)
+    else:
+        return None, None
+    solution = solve_problem(GaitProblem(problem.biped, simpler), None, maxiter)
+    return solution.x, (what, solution)
 
 
 def _refined(coarse: Solution, fine: GaitProblem) -> np.ndarray:

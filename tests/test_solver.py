@@ -46,12 +46,13 @@ def test_polish_is_the_interior_point_optimum_and_kkt(
     request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch, case: tuple[str, dict]
 ) -> None:
     problem = _problem(request, case[0], **case[1])
-    polished = solve_problem(problem)
+    x0 = problem.initial_guess()  # a free period's default start is a fixed-period optimum
+    polished = solve_problem(problem, x0)
     assert polished.info.success and "active set" in polished.info.message
     residual, worst_sign, violated = _kkt_residual(polished.problem, polished.x)
     assert residual < 1e-6 and worst_sign > -1e-9 and violated <= 1e-8
     monkeypatch.setattr(solver, "POLISH_BARRIER", 0.0)  # one interior-point run to the end
-    barrier = solve_problem(problem)
+    barrier = solve_problem(problem, x0)
     assert barrier.info.success and "barrier parameter" in barrier.info.message
     assert abs(polished.J - barrier.J) <= 1e-6 * barrier.J
     assert polished.J <= barrier.J * (1 + 1e-9)  # the barrier's bias is upward

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -41,6 +42,32 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert sol.info.success and sol.info.status == 3, sol.info.message
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
+
+
+def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
+    """Started from the fixed-period optimum at 0.6 s, Table 1's free period in 0.3-1.2 s ends
+    on the family of the fixed-period optimum at its upper bound (J = 0.0302431), not on the
+    one at J = 0.0519753 that the default start's free solve reached at the same bound."""
+    free = solve_problem(GaitProblem(biped, GaitOptions(period_bounds=(0.3, 1.2))))
+    at_bound = solve_problem(GaitProblem(biped, GaitOptions(period=1.2)))
+    assert free.info.success and free.problem.options.period == pytest.approx(1.2, abs=1e-9)
+    assert abs(free.J - at_bound.J) <= 1e-9 * at_bound.J
+    assert "the fixed period T = 0.6 s" in free.info.message
+    assert free.info.iterations <= 200  # the fixed solve's 31 included
+
+
+def test_a_free_period_never_ends_above_its_fixed_period_start(biped: Biped) -> None:
+    """With the stance knee locked, the free solve from the fixed optimum at 1.2 s (J = 0.0632)
+    ends at J = 0.174: then the initial guess is solved too, and its lower optimum kept."""
+    options = GaitOptions(period=1.2, lock_knee="stance")
+    fixed = solve_problem(GaitProblem(biped, options))
+    free = solve_problem(GaitProblem(biped, replace(options, period_bounds=(0.3, 2.0))))
+    guess = GaitProblem(biped, replace(options, period_bounds=(0.3, 2.0)))
+    from_guess = solve_problem(guess, guess.initial_guess())
+    assert free.info.success and free.J < fixed.J
+    assert "and from the initial guess (kept, the lower)" in free.info.message
+    assert abs(free.J - from_guess.J) <= 1e-9 * from_guess.J
+    assert free.info.iterations > fixed.info.iterations + from_guess.info.iterations
 
 
 def test_a_stalled_run_is_not_converged(monkeypatch: pytest.MonkeyPatch, biped: Biped) -> None:
