@@ -155,13 +155,16 @@ def restarts() -> dict[str, float]:
 
 
 def free_restarts() -> dict[str, float]:
-    """Table 1, period free in 0.3-1.2 s: the default start against ``--restarts 2``."""
+    """Table 1, period free in 0.3-1.2 s: the default start, the initial guess, ``--restarts 2``."""
     problem = GaitProblem(_table1(), GaitOptions(period_bounds=(0.3, 1.2)))
     default = solve_problem(problem)
+    guess = solve_problem(problem, problem.initial_guess())
     best, _ = solve_best(problem, str(shipped_urdf()), restarts=2)
     return {
         "dJ": default.J,
         "dT": default.problem.options.period,
+        "gJ": guess.J,
+        "gT": guess.problem.options.period,
         "rJ": best.J,
         "rT": best.problem.options.period,
     }
@@ -557,8 +560,9 @@ SOURCES += (
         (
             Quote(
                 "README.md",
-                "free in 0.3-1.2 s ends at\nJ = {dJ:.6f} (T = {dT:.4f} s), where `--restarts 2` "
-                "reaches J = {rJ:.6f}\n(T = {rT:.4f} s).",
+                "free in 0.3-1.2 s ends at J = {dJ:.6f}\n(T = {dT:.4f} s), as `--restarts 2` does "
+                "(J = {rJ:.6f}, T = {rT:.4f} s); from the\ninitial guess alone it ends at "
+                "J = {gJ:.6f} (T = {gT:.4f} s).",
             ),
         ),
     ),
