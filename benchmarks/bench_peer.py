@@ -37,8 +37,10 @@ CasADi symbolics (no Pinocchio inside the NLP):
   otherwise let J drop by ~1e-7 below the feasible optimum),
   ``max_iter = 3000``, ``print_level = 0``, ``sb = yes``, everything else
   IPOPT's default (MUMPS, monotone barrier update), CasADi's SX virtual
-  machine (no code generation). The start is pinbiped's default start,
-  ``GaitProblem.initial_guess()`` through ``problem.knots``.
+  machine (no code generation). The start is pinbiped's initial guess,
+  ``GaitProblem.initial_guess()`` through ``problem.knots`` (pinbiped's default
+  solve, timed with its own default start: for a free period the fixed-period
+  optimum, its solve included).
 
 Before the table the script checks, per model, the peer's torques against
 ``pin.rnea`` and its impact map against ``pinbiped.impact.impact_kkt`` at random states,
@@ -588,7 +590,7 @@ def _knot_doc(knots: np.ndarray, period: float) -> dict[str, list[Any]]:
 
 
 def run_case(case: Case, biped: Biped, runs: int = 1) -> dict[str, Any]:
-    """Both solvers on one case from pinbiped's default start: results and value checks.
+    """Both solvers on one case (IPOPT from pinbiped's initial guess): results and checks.
 
     Seconds are the median and the range of ``runs`` solves each (the results of the first).
     """
