@@ -57,6 +57,9 @@ OPTIMALITY_TOL = 1e-8  # Lagrangian gradient norm at convergence, times max(1, J
 ACCEPT_OPTIMALITY = 1e-6  # times max(1, J): a polish's wrong-signed multiplier
 BARRIER_TOL = 1e-10  # interior-point barrier parameter at convergence
 _CONVERGED = 3  # trust-constr's status when the callback ends the run
+# trust-constr's own stops: gtol (1), xtol (2), and either with the constraint violation
+# above gtol (4), which with gtol = 0 is every stop short of exact feasibility.
+_OWN_STOPS = (1, 2, 4)
 POLISH_BARRIER = 1e-8  # an interior-point run hands over to a polish below this barrier
 POLISH_ROUNDS = 8  # polish runs (each changes one row, or goes on) before finishing unpolished
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
@@ -366,15 +369,17 @@ def _accepted(res: Any) -> bool:
     """A KKT point of the problem as posed.
 
     Either a convergence callback ended the run (status 3), or trust-constr
-    stopped on its own ``xtol``/``gtol`` test (status 2/1) at a point that
-    passes the same test: optimality within max(1e-8 max(1, J), J's
-    rounding), violation < ``STOP_VIOLATION`` and barrier parameter <
-    ``BARRIER_TOL`` (a barrier subproblem's optimum is no KKT point).
+    stopped on its own ``xtol``/``gtol`` test (status 2/1, or 4: SciPy's
+    name for either when the constraint violation exceeds ``gtol``, which is
+    0 here) at a point that passes the same test: optimality within
+    max(1e-8 max(1, J), J's rounding), violation < ``STOP_VIOLATION`` and
+    barrier parameter < ``BARRIER_TOL`` (a barrier subproblem's optimum is
+    no KKT point).
     """
     if res.status == _CONVERGED:
         return bool(res.constr_violation <= CONSTRAINT_TOL)
     return bool(
-        res.status in (1, 2)
+        res.status in _OWN_STOPS
         and _polish_converged(res)
         and res.get("barrier_parameter", 0.0) < BARRIER_TOL
     )
@@ -797,7 +802,7 @@ def _advice(options: GaitOptions, res: Any, iterations: int, maxiter: int) -> st
     barrier = res.get("barrier_parameter")
     if barrier is not None and barrier >= BARRIER_TOL:
         why.append(f"barrier parameter {barrier:.1e} >= {BARRIER_TOL:g}")
-    if res.status in (1, 2) and not why:
+    if res.status in _OWN_STOPS and not why:
         why.append(f"trust-constr's own stopping test (status {res.status}) short of a KKT point")
     tips = []
     if options.lock_knee == "both" and options.clearance:

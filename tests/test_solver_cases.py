@@ -79,6 +79,25 @@ def test_a_stalled_run_is_not_converged(monkeypatch: pytest.MonkeyPatch, biped: 
     assert sol.info.status != 3 and not sol.info.success, sol.info.message
 
 
+@pytest.mark.parametrize("status", [1, 2, 4])
+def test_trust_constr_s_own_stops_are_judged_by_the_kkt_test(status: int) -> None:
+    """SciPy reports an xtol or gtol stop as status 4 when the constraint violation exceeds
+    gtol, which is 0 here: every such stop short of exact feasibility. It is accepted
+    exactly when the point passes the KKT test, as status 1 and 2 are."""
+    from scipy.optimize import OptimizeResult
+
+    def stop(optimality: float, violation: float) -> OptimizeResult:
+        return OptimizeResult(
+            status=status, fun=1.0, optimality=optimality, constr_violation=violation,
+            barrier_parameter=1e-12,
+        )  # fmt: skip
+
+    assert solver._accepted(stop(1e-9, 1e-14))
+    assert not solver._accepted(stop(1e-5, 1e-14))
+    assert not solver._accepted(stop(1e-9, 1e-6))
+    assert not solver._accepted(OptimizeResult(**{**stop(1e-9, 1e-14), "status": 0}))
+
+
 _HARD = """
 import json
 from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem
