@@ -31,7 +31,9 @@ MODELS = {
     # Periods from 0.2 s and steps from 0.1 m: on a grid from 0.4 s and 0.2-0.3 m the least
     # cost per distance of the human and rod models lay at its short edge at every speed
     # (the human model's least at 0.8 m/s is near T = 0.37 s, step 0.3 m).
-    "table1": ([], (0.2, 1.3), (0.1, 0.6)),
+    # Table 1's least lay at T = 1.3 s at 18 speeds of that grid; its J rises beyond (at a
+    # 0.35 m step: 0.030 at 1.3 s, 0.147 at 1.6 s, 0.434 at 2 s), so 1.7 s brackets it.
+    "table1": ([], (0.2, 1.7), (0.1, 0.6)),
     "rod": (["--urdf", "urdf/biped4_rod.urdf"], (0.2, 1.3), (0.1, 0.6)),
     "human_drop": (["--robot", "human"], (0.2, 1.3), (0.1, 0.6)),
     "human_lump": (["--robot", "human", "--trunk", "lump"], (0.2, 1.3), (0.1, 0.6)),
@@ -55,7 +57,10 @@ def run(
     out = results / f"{model}_{objective}"
     timing = out / "wall_seconds.txt"
     if reuse and (out / "atlas.json").is_file() and timing.is_file():
-        return json.loads((out / "atlas.json").read_text()), float(timing.read_text())
+        doc = json.loads((out / "atlas.json").read_text())
+        if _same_grid(doc, periods, steps, n):
+            return doc, float(timing.read_text())
+        print(f"{out}: an atlas of another grid; running this one", flush=True)
     cmd = [
         sys.executable, "-m", "pinbiped.atlas", *options, "--objective", objective,
         "--period", _grid(*periods, n), "--step-length", _grid(*steps, n),
@@ -69,6 +74,15 @@ def run(
         raise SystemExit(f"{' '.join(cmd)}: exit {done.returncode}: {done.stderr.strip()}")
     timing.write_text(f"{seconds:.1f}\n")
     return json.loads((out / "atlas.json").read_text()), seconds
+
+
+def _same_grid(doc: dict, periods: tuple, steps: tuple, n: int) -> bool:
+    """Whether an atlas.json holds the n x n grid over these periods and step lengths (to
+    the 1e-4 of its cell names; the grid string rounds the step to 6 digits)."""
+    want = [np.linspace(*periods, n), np.linspace(*steps, n)]
+    have = [np.array(doc["periods"]), np.array(doc["step_lengths"])]
+    pairs = zip(want, have, strict=True)
+    return all(a.shape == b.shape and np.allclose(a, b, atol=1e-4) for a, b in pairs)
 
 
 def _row(model: str, objective: str, doc: dict) -> tuple[str, str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -70,3 +71,17 @@ def test_atlas_report_quick(tmp_path: Path) -> None:
     text = (tmp_path / "ATLAS.md").read_text()
     assert "| table1 | torque |" in text and "Atlases in this run: table1 torque." in text
     assert (tmp_path / "atlas_table1_maps.png").stat().st_size > 10_000
+    row = next(line for line in text.splitlines() if line.startswith("| table1 | torque |"))
+    again = [sys.executable, script, *args, "--pairs", "table1:torque", "--reuse"]
+    reused = subprocess.run(again, capture_output=True, text=True, timeout=600)
+    assert reused.returncode == 0 and "another grid" not in reused.stdout, reused.stderr
+    assert row in (tmp_path / "ATLAS.md").read_text()
+    # an atlas of another grid in --results is not reused: the atlas command runs (and
+    # resumes from the cells of this grid, which are there, re-solving none)
+    atlas = tmp_path / "r" / "table1_torque" / "atlas.json"
+    doc = json.loads(atlas.read_text())
+    atlas.write_text(json.dumps({**doc, "periods": doc["periods"][:2]}))
+    rerun = subprocess.run(again, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0 and "an atlas of another grid" in rerun.stdout, rerun.stderr
+    assert json.loads(atlas.read_text())["periods"] == doc["periods"]
+    assert row in (tmp_path / "ATLAS.md").read_text()
