@@ -76,6 +76,27 @@ def run(
     return json.loads((out / "atlas.json").read_text()), seconds
 
 
+def _agreement(docs: dict) -> str:
+    """How often a model's work and cost-of-transport atlases end on the same optimum."""
+    parts = []
+    for (model, objective), work in docs.items():
+        cot = docs.get((model, "cot"))
+        if objective != "work" or cot is None:
+            continue
+        pairs = [
+            (a["cost_of_transport"], b["cost_of_transport"])
+            for a, b in zip(work["cells"], cot["cells"], strict=True)
+            if a.get("success") and b.get("success")
+        ]
+        rel = [abs(a - b) / b for a, b in pairs]
+        same = sum(r <= 1e-8 for r in rel)
+        parts.append(
+            f"{model}: the same cost of transport (to 1e-8) in {same} of {len(pairs)} cells "
+            f"converged in both, at most {100 * max(rel):.2g} % apart"
+        )
+    return "; ".join(parts) + "." if parts else ""
+
+
 def _same_grid(doc: dict, periods: tuple, steps: tuple, n: int) -> bool:
     """Whether an atlas.json holds the n x n grid over these periods and step lengths (to
     the 1e-4 of its cell names; the grid string rounds the step to 6 digits)."""
@@ -160,7 +181,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    rows, lines = [], []
+    rows, lines, docs = [], [], {}
     pairs = (
         [tuple(p.split(":")) for p in args.pairs.split(",")]
         if args.pairs
@@ -168,6 +189,7 @@ def main() -> None:
     )
     for model, objective in pairs:
         doc, _ = run(model, objective, args.grid, args.workers, args.reuse, args.results)
+        docs[model, objective] = doc
         row, line = _row(model, objective, doc)
         rows.append(row)
         lines.append(line)
@@ -189,6 +211,7 @@ def main() -> None:
         lines="\n".join(f"- {line}" for line in lines),
         human=HUMAN_EXPONENT,
         objectives=", ".join(f"{m} {o}" for m, o in pairs),
+        agree=_agreement(docs),
     )
     (args.out / "ATLAS.md").write_text(text, encoding="utf-8")
     print(f"wrote {args.out / 'ATLAS.md'}")
@@ -265,8 +288,10 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   the collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram &
   Kuo 2002's measurements): a model without it can match the exponent and still not the
   step length.
-- **Work and cost of transport.** A model's two rows agree: per cell the two objectives
-  differ by a constant factor, m g times the distance, so they have the same optimum.
+- **Work and cost of transport.** Per cell the two objectives differ by a constant factor,
+  m g times the distance, so they are one problem with the same optima; the solver's path
+  still differs slightly between the two, and where the problem is multi-modal it may end
+  on another optimum. {agree}
 
 ![Table 1, torque objective: J per distance and CoT over speed and step](atlas_table1_maps.png)
 
