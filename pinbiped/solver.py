@@ -765,10 +765,10 @@ def _default_start(
         # joint's power changes sign: start them from the torque optimum.
         what, simpler = "the torque objective", replace(opt, objective="torque")
     elif opt.period_bounds is not None:
-        # A free period from the optimum at its start period: on the free-period cases of
-        # benchmarks/bench_options.py the lowest J found by any start (the default start's
-        # free solve ended 72 % higher on Table 1 in 0.3-1.2 s, as high as --restarts 2
-        # needed to reach), in 1978 iterations instead of 2134 in all.
+        # A free period from the optimum at its start period: on the 7 free-period cases of
+        # benchmarks/bench_options.py the lowest J any start found (from the initial guess
+        # Table 1's in 0.3-1.2 s ended 72 % higher, where only --restarts 2 found the
+        # lower), in 1978 iterations instead of 2134 from the guess, both solves counted.
         what, simpler = f"the fixed period T = {opt.period:g} s", replace(opt, period_bounds=None)
     elif opt.segments > 1:
         # From the optimum on one subsection, which the finer space contains: so more
