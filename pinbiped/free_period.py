@@ -59,8 +59,13 @@ class FreePeriodProblem(AppendedVariable):
         return float(self.T0 * np.exp(y[-1]))
 
     def at(self, period: float) -> GaitProblem:
-        """The fixed-period problem at ``period`` (same x: the coefficients are scaled)."""
-        return GaitProblem(self.base.biped, replace(self.options, period=float(period)))
+        """The fixed-period problem at ``period`` (same x: the coefficients are scaled),
+        within the bounds: an optimum on a bound holds it to rounding (T0 e^σ at
+        σ = ln(upper / T0) was 0.7000000000000001 for bounds 0.5-0.7 s, which
+        :class:`~pinbiped.problem.GaitOptions` refused after the solve)."""
+        lower, upper = self.bounds
+        period = min(max(float(period), lower), upper)
+        return GaitProblem(self.base.biped, replace(self.options, period=period))
 
     def _evaluate(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Torques (n_t, 4), their Jacobian (n_t, 4, n_x + 1) and T."""

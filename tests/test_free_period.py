@@ -86,3 +86,10 @@ def test_bounds_are_checked() -> None:
     with pytest.raises(SystemExit) as exc:
         main(["--period", "free", "--period-bounds", "0.4", "-1"])
     assert exc.value.code == 2
+
+
+def test_an_optimum_on_the_upper_bound_is_a_gait_within_the_bounds(biped: Biped) -> None:
+    """T0 e^σ at the upper bound rounds above it (0.7000000000000001 for 0.5-0.7 s): the
+    solution is the gait at the bound, not a refused GaitOptions after the solve."""
+    sol = solve_problem(GaitProblem(biped, GaitOptions(period=0.6, period_bounds=(0.5, 0.7))))
+    assert sol.info.success and sol.problem.options.period == 0.7
