@@ -227,7 +227,10 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         "--max-iterations",
         type=int,
         default=MAX_ITERATIONS,
-        help=f"trust-constr iterations per solve, both runs together ({MAX_ITERATIONS})",
+        help=(
+            f"trust-constr iterations of one solve, every run and the solve of its start "
+            f"together ({MAX_ITERATIONS})"
+        ),
     )
     default = Path("results/atlas" if atlas else "results")
     p.add_argument("--out", type=Path, default=default, help=f"output folder ({default}/)")

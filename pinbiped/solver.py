@@ -480,17 +480,16 @@ def solve_problem(
     bias; if that set is not confirmed the run is repeated to the end.
     Unless ``x0`` is given, the work objectives start from the torque
     optimum, a free period from the optimum at its start period, more
-    subsections from the optimum on one subsection (that solve
-    has a budget of its own). Iterations and seconds are the totals of all
-    runs, that solve's included.
+    subsections from the optimum on one subsection. Iterations and seconds
+    are the totals of all runs, that solve's included.
 
     Args:
         problem: The problem; its options choose the fixed-period, free-period or work
             form.
         x0: The start, in ``problem``'s decision vector (a fixed-period x for a free
             period is taken at σ = 0).
-        maxiter: The iteration budget of the whole solve, every run and polish together
-            (the solve of the default start has a budget of its own).
+        maxiter: The iteration budget of the whole solve, every run and polish together,
+            the solve of its default start included.
 
     Returns:
         The :class:`Solution`, converged or not (``info.success``; a solve that stops at
@@ -579,10 +578,14 @@ def _solve_fixed(
     if prior is None:
         return _solve_from(problem, None, maxiter, warm_violation)
     what, simpler = prior
-    solved = [simpler, _solve_from(problem, x0, maxiter, warm_violation)]
+    left = maxiter - simpler.info.iterations  # one budget for all the solves
+    spent = simpler.info.iterations
+    solved = [simpler, _solve_from(problem, x0, max(left, 1), warm_violation, spent)]
+    left -= solved[1].info.iterations
     note = f"; started from the optimum of {what}"
-    if problem.options.objective == "torque" and improves(*_kept(simpler), *_kept(solved[1])):
-        solved.append(_solve_from(problem, None, maxiter, warm_violation))
+    torque = problem.options.objective == "torque"
+    if torque and left > 0 and improves(*_kept(simpler), *_kept(solved[1])):
+        solved.append(_solve_from(problem, None, left, warm_violation, maxiter - left))
         note += f", which ended at J = {solved[1].J:.6g}, and from the initial guess"
     best = solved[1]
     if len(solved) == 3 and improves(*_kept(solved[2]), *_kept(best)):
@@ -608,10 +611,12 @@ def _solve_from(
     x0: np.ndarray | None,
     maxiter: int,
     warm_violation: float,
+    spent: int = 0,
 ) -> Solution:
     """One solve from ``x0`` (default: the initial guess). A start that meets the
     equalities and violates no inequality by more than ``warm_violation`` is polished on
-    the rows it holds with equality (or violates) first."""
+    the rows it holds with equality (or violates) first. ``spent``: iterations of the
+    whole solve before this one (its advice is about the whole budget)."""
     opt = problem.options
     nlp: _Problem = problem
     if opt.period_bounds is not None:
@@ -670,7 +675,8 @@ def _solve_from(
             f"barrier parameter < {BARRIER_TOL:g}"
         )
     if not _accepted(res):
-        message = f"{message}; {_advice(problem.options, res, iterations, maxiter)}"
+        advice = _advice(problem.options, res, spent + iterations, spent + maxiter)
+        message = f"{message}; {advice}"
     info = SolverInfo(
         method="scipy.optimize.minimize(method='trust-constr')",
         success=_accepted(res),
@@ -757,8 +763,8 @@ def _default_start(
     problem: GaitProblem, maxiter: int
 ) -> tuple[np.ndarray | None, tuple[str, Solution] | None]:
     """The start of a solve given none: the optimum of a simpler problem that leads to the
-    problem's own (what it is, and its solve, whose budget is its own), or None for the
-    problem's ``initial_guess()``."""
+    problem's own (what it is, and its solve), or None for the problem's
+    ``initial_guess()``."""
     opt = problem.options
     if opt.objective != "torque":
         # The work objectives are flat along torque-free motions and non-smooth where a

@@ -93,3 +93,12 @@ def test_an_optimum_on_the_upper_bound_is_a_gait_within_the_bounds(biped: Biped)
     solution is the gait at the bound, not a refused GaitOptions after the solve."""
     sol = solve_problem(GaitProblem(biped, GaitOptions(period=0.6, period_bounds=(0.5, 0.7))))
     assert sol.info.success and sol.problem.options.period == 0.7
+
+
+def test_the_budget_holds_the_fixed_period_start_and_the_fallback(biped: Biped) -> None:
+    """--max-iterations is one budget: the fixed-period start's solve, the free solve and
+    the solve from the initial guess together (131 iterations for 50 before)."""
+    problem = GaitProblem(biped, GaitOptions(period_bounds=(0.3, 1.5)))
+    sol = solve_problem(problem, maxiter=50)
+    assert not sol.info.success and sol.info.iterations <= 50
+    assert "stopped at the iteration limit (50)" in sol.info.message
