@@ -770,11 +770,14 @@ def _default_start(
         # The work objectives are flat along torque-free motions and non-smooth where a
         # joint's power changes sign: start them from the torque optimum.
         what, simpler = "the torque objective", replace(opt, objective="torque")
-    elif opt.period_bounds is not None:
+    elif opt.period_bounds is not None and not problem.physical.n_rows:
         # A free period from the optimum at its start period: on the 7 free-period cases of
         # benchmarks/bench_options.py the lowest J any start found (from the initial guess
         # Table 1's in 0.3-1.2 s ended 72 % higher, where only --restarts 2 found the
         # lower), in 1978 iterations instead of 2134 from the guess, both solves counted.
+        # Not with physical limits, which can bind hard at the start period and not at the
+        # free optimum: Table 1 with --torque-limit 0.8 took 1537 iterations so, 104 from
+        # the guess, to the same J.
         what, simpler = f"the fixed period T = {opt.period:g} s", replace(opt, period_bounds=None)
     elif opt.segments > 1:
         # From the optimum on one subsection, which the finer space contains: so more

@@ -102,3 +102,15 @@ def test_the_budget_holds_the_fixed_period_start_and_the_fallback(biped: Biped) 
     sol = solve_problem(problem, maxiter=50)
     assert not sol.info.success and sol.info.iterations <= 50
     assert "stopped at the iteration limit (50)" in sol.info.message
+
+
+def test_with_physical_limits_a_free_period_starts_from_the_initial_guess(biped: Biped) -> None:
+    """A torque limit of 0.8 N m binds hard at 0.6 s (1537 iterations from that start) and
+    not at the free optimum (T = 1.2502 s): the free solve starts from the initial guess."""
+    from pinbiped.limits import torque_limits
+
+    options = GaitOptions(period_bounds=(0.3, 1.5), limits=torque_limits([0.8]))
+    sol = solve_problem(GaitProblem(biped, options))
+    assert sol.info.success and "started from the optimum" not in sol.info.message
+    assert sol.problem.options.period == pytest.approx(1.2502, abs=1e-4)
+    assert sol.info.iterations <= 150
