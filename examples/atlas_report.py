@@ -88,7 +88,9 @@ def _agreement(docs: dict) -> str:
             for a, b in zip(work["cells"], cot["cells"], strict=True)
             if a.get("success") and b.get("success")
         ]
-        rel = [abs(a - b) / b for a, b in pairs]
+        if not pairs:
+            continue
+        rel = [abs(a - b) / max(abs(b), np.finfo(float).tiny) for a, b in pairs]
         same = sum(r <= 1e-8 for r in rel)
         parts.append(
             f"{model}: the same cost of transport (to 1e-8) in {same} of {len(pairs)} cells "

@@ -62,7 +62,9 @@ class FreePeriodProblem(AppendedVariable):
         """The fixed-period problem at ``period`` (same x: the coefficients are scaled),
         within the bounds: an optimum on a bound holds it to rounding (T0 e^σ at
         σ = ln(upper / T0) was 0.7000000000000001 for bounds 0.5-0.7 s, which
-        :class:`~pinbiped.problem.GaitOptions` refused after the solve)."""
+        :class:`~pinbiped.problem.GaitOptions` refused after the solve); a solve that
+        ends outside them has not converged, and its constraint violation says by how
+        much."""
         lower, upper = self.bounds
         period = min(max(float(period), lower), upper)
         return GaitProblem(self.base.biped, replace(self.options, period=period))

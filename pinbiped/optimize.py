@@ -228,8 +228,8 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         type=int,
         default=MAX_ITERATIONS,
         help=(
-            f"trust-constr iterations of one solve, every run and the solve of its start "
-            f"together ({MAX_ITERATIONS})"
+            f"trust-constr iterations of one solve, every run, the solve of its start and a "
+            f"fallback from the initial guess together ({MAX_ITERATIONS})"
         ),
     )
     default = Path("results/atlas" if atlas else "results")

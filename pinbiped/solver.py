@@ -463,7 +463,7 @@ def _attempt(
 def solve_problem(
     problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = MAX_ITERATIONS
 ) -> Solution:
-    """Solve one gait problem from ``x0`` (default: its ``initial_guess()``).
+    """Solve one gait problem from ``x0`` (default: as below).
 
     A feasible ``x0`` is first polished on the rows it holds with equality.
     Then interior-point trust-constr runs in stages (``RUNS``) until one is
@@ -488,8 +488,10 @@ def solve_problem(
             form.
         x0: The start, in ``problem``'s decision vector (a fixed-period x for a free
             period is taken at σ = 0).
-        maxiter: The iteration budget of the whole solve, every run and polish together,
-            the solve of its default start included.
+        maxiter: The iteration budget of the solve: every run and polish, the solve of
+            its default start and a fallback from the initial guess together (each round
+            of a clearance held over the whole swing, and the search for a gait within
+            physical limits after a failed solve, has a budget of its own).
 
     Returns:
         The :class:`Solution`, converged or not (``info.success``; a solve that stops at
@@ -571,34 +573,50 @@ def _solve_fixed(
     optimum of a simpler problem (:func:`_default_start`). A torque solve that ends above
     that start's J (or fails) is solved from the initial guess too, and the lower kept:
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
-    1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383."""
-    if x0 is not None:
+    1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. One budget for them all."""
+    start = None if x0 is not None else _default_start(problem, maxiter)
+    if start is None:
         return _solve_from(problem, x0, maxiter, warm_violation)
-    x0, prior = _default_start(problem, maxiter)
-    if prior is None:
-        return _solve_from(problem, None, maxiter, warm_violation)
-    what, simpler = prior
-    left = maxiter - simpler.info.iterations  # one budget for all the solves
+    what, simpler, x0 = start
     spent = simpler.info.iterations
-    solved = [simpler, _solve_from(problem, x0, max(left, 1), warm_violation, spent)]
-    left -= solved[1].info.iterations
-    note = f"; started from the optimum of {what}"
+    if spent >= maxiter:
+        return _unsolved(problem, x0, simpler, what)
+    first = _solve_from(problem, x0, maxiter - spent, warm_violation, spent)
+    spent += first.info.iterations
+    note = f"; started from where the solve of {what} ended"
+    if simpler.info.success:
+        note = f"; started from the optimum of {what}"
+    solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
-    if torque and left > 0 and improves(*_kept(simpler), *_kept(solved[1])):
-        solved.append(_solve_from(problem, None, left, warm_violation, maxiter - left))
-        note += f", which ended at J = {solved[1].J:.6g}, and from the initial guess"
-    best = solved[1]
-    if len(solved) == 3 and improves(*_kept(solved[2]), *_kept(best)):
-        best = solved[2]
-        note += " (kept, the lower)"
-    counts = ", ".join(f"{s.info.iterations}" for s in solved)
+    if torque and spent < maxiter and improves(*_kept(simpler), *_kept(first)):
+        fallback = _solve_from(problem, None, maxiter - spent, warm_violation, spent)
+        solved.append(fallback)
+        note += f", which ended at J = {first.J:.6g}, and from the initial guess"
+        if improves(*_kept(fallback), *_kept(first)):
+            best = fallback
+            note += " (kept, the lower)"
+    counts = ", ".join(str(s.info.iterations) for s in solved)
     info = replace(
         best.info,
-        message=f"{best.info.message}{note}; iterations of each solve: {counts}",
+        message=f"{best.info.message}{note}; iterations of the start's solve, then: {counts}",
         iterations=sum(s.info.iterations for s in solved),
         seconds=sum(s.info.seconds for s in solved),
     )
     return Solution(best.problem, best.x, info)
+
+
+def _unsolved(problem: GaitProblem, x: np.ndarray, simpler: Solution, what: str) -> Solution:
+    """The start of a solve whose whole budget its own solve (of ``what``) took."""
+    info = replace(
+        simpler.info,
+        success=False,
+        status=0,
+        message=(
+            f"the iteration limit was reached in the solve of its start ({what}), "
+            f"which is returned; try --max-iterations {2 * simpler.info.iterations}"
+        ),
+    )
+    return Solution(problem, x, info)
 
 
 def _kept(solution: Solution) -> tuple[bool, float]:
@@ -656,6 +674,8 @@ def _solve_from(
     message = str(res.message)
     if res.status == 0:  # scipy says "function evaluations" for its iteration limit
         message = "the iteration limit of the run was reached"
+    if res.status == 4:  # scipy: "Constraint violation exceeds 'gtol'", which is 0 here
+        message = "trust-constr stopped on its own xtol or gtol test"
     if res.status == _CONVERGED:
         message = (
             f"optimality < {OPTIMALITY_TOL:g} max(1, J), constraint violation < "
@@ -759,12 +779,10 @@ def _solve_continuous(problem: GaitProblem, x0: np.ndarray | None, maxiter: int)
     return Solution(solution.problem, solution.x, info)
 
 
-def _default_start(
-    problem: GaitProblem, maxiter: int
-) -> tuple[np.ndarray | None, tuple[str, Solution] | None]:
+def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
     """The start of a solve given none: the optimum of a simpler problem that leads to the
-    problem's own (what it is, and its solve), or None for the problem's
-    ``initial_guess()``."""
+    problem's own (what it is, its solve, the start in the problem's x), or None for the
+    problem's ``initial_guess()``."""
     opt = problem.options
     if opt.objective != "torque":
         # The work objectives are flat along torque-free motions and non-smooth where a
@@ -779,15 +797,15 @@ def _default_start(
         # free optimum: Table 1 with --torque-limit 0.8 took 1537 iterations so, 104 from
         # the guess, to the same J.
         what, simpler = f"the fixed period T = {opt.period:g} s", replace(opt, period_bounds=None)
-    elif opt.segments > 1:
-        # From the optimum on one subsection, which the finer space contains: so more
-        # subsections never raise J (they are C³ at inner knots, a septic is C∞).
-        coarse = solve_problem(GaitProblem(problem.biped, replace(opt, segments=1)), None, maxiter)
-        return _refined(coarse, problem), ("one subsection", coarse)
+    elif opt.segments > 1 and opt.period_bounds is None:
+        # From the optimum on one subsection, which the finer space contains (the start
+        # has its J; C³ at the inner knots, as a septic is C∞).
+        what, simpler = "one subsection", replace(opt, segments=1)
     else:
-        return None, None
+        return None
     solution = solve_problem(GaitProblem(problem.biped, simpler), None, maxiter)
-    return solution.x, (what, solution)
+    x = _refined(solution, problem) if simpler.segments != opt.segments else solution.x
+    return what, solution, x
 
 
 def _refined(coarse: Solution, fine: GaitProblem) -> np.ndarray:

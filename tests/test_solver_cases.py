@@ -56,7 +56,7 @@ def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
     assert free.info.iterations <= 200  # the fixed solve's 31 included
 
 
-def test_a_free_period_never_ends_above_its_fixed_period_start(biped: Biped) -> None:
+def test_a_free_period_that_ends_above_its_start_is_solved_from_the_guess(biped: Biped) -> None:
     """With the stance knee locked, the free solve from the fixed optimum at 1.2 s (J = 0.0632)
     ends at J = 0.174: then the initial guess is solved too, and its lower optimum kept."""
     options = GaitOptions(period=1.2, lock_knee="stance")
