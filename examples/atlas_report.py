@@ -113,12 +113,12 @@ def _row(model: str, objective: str, doc: dict) -> tuple[str, str]:
     ok = sum(bool(c.get("success")) for c in cells)
     fit = doc["optimal_step_length"][COST[objective]]
     edges = _edges(doc, COST[objective])
-    at_edge = (
-        f"; at {edges.count('short')} speeds the least is at the grid's shortest steps, at "
-        f"{edges.count('long')} at its longest"
-        if edges
-        else ""
-    )
+    ends = [
+        f"{word} at {edges.count(end)} speeds"
+        for end, word in (("short", "shortest steps"), ("long", "longest"))
+        if edges.count(end)
+    ]
+    at_edge = f"; the least is at the grid's {', its '.join(ends)}" if ends else ""
     if "b" not in fit:
         return (
             f"| {model} | {objective} | - | - | - | - | - | - | {ok}/{len(cells)} |",
