@@ -285,8 +285,8 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   take short steps at a high step rate, as Hardt et al.'s optimised biped did. Without a
   push-off every step's collision costs energy that grows steeply with step length, so the
   optimum trades longer steps for more of them; Table 1's legs, with ten times the rods'
-  inertias, swing slowly instead (the longest periods of the grid hold its least at many
-  speeds). People push off with the trailing leg just before the collision, which makes
+  inertias, swing slowly instead: their least lies near the legs' own swing period (the
+  period quoted above), which is why their grid reaches 1.7 s. People push off with the trailing leg just before the collision, which makes
   the collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram &
   Kuo 2002's measurements): a model without it can match the exponent and still not the
   step length.
