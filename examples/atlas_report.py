@@ -286,10 +286,10 @@ Atlases in this run: {objectives}. (The time an atlas takes: the README's "Gait 
   push-off every step's collision costs energy that grows steeply with step length, so the
   optimum trades longer steps for more of them; Table 1's legs, with ten times the rods'
   inertias, swing slowly instead: their least lies near the legs' own swing period (the
-  period quoted above), which is why their grid reaches 1.7 s. People push off with the trailing leg just before the collision, which makes
-  the collision's loss smaller (the mechanism of Kuo 2001's model and of Donelan, Kram &
-  Kuo 2002's measurements): a model without it can match the exponent and still not the
-  step length.
+  period quoted above), which is why their grid reaches 1.7 s. People push off with the
+  trailing leg just before the collision, which makes the collision's loss smaller (the
+  mechanism of Kuo 2001's model and of Donelan, Kram & Kuo 2002's measurements): a model
+  without it can match the exponent and still not the step length.
 - **Work and cost of transport.** Per cell the two objectives differ by a constant factor,
   m g times the distance, so they are one problem with the same optima; the solver's path
   still differs slightly between the two, and where the problem is multi-modal it may end
