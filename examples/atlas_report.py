@@ -114,7 +114,7 @@ def _row(model: str, objective: str, doc: dict) -> tuple[str, str]:
     fit = doc["optimal_step_length"][COST[objective]]
     edges = _edges(doc, COST[objective])
     ends = [
-        f"{word} at {edges.count(end)} speeds"
+        f"{word} at {edges.count(end)} speed{'s' * (edges.count(end) != 1)}"
         for end, word in (("short", "shortest steps"), ("long", "longest"))
         if edges.count(end)
     ]
