@@ -9,7 +9,8 @@ and step lengths (12), into ``results/atlas/<model>_<objective>``; fits the opti
 step length against speed (the least minimised objective per distance along each
 iso-speed line) and writes ``OUT/ATLAS.md`` with the fits beside the human relation,
 and the Table 1 torque atlas' figures as ``OUT/atlas_table1_maps.png`` and
-``OUT/atlas_table1_power_law.png``.
+``OUT/atlas_table1_power_law.png``. ``--reuse`` reads an atlas an earlier run left in
+--results when it holds the same grid (else that atlas runs again).
 """
 
 from __future__ import annotations
@@ -179,7 +180,9 @@ def main() -> None:
         "--results", type=Path, default=ROOT / "results" / "atlas", help="the atlases' folder"
     )
     parser.add_argument(
-        "--reuse", action="store_true", help="use the atlases of an earlier run in --results"
+        "--reuse",
+        action="store_true",
+        help="use the atlases of an earlier run in --results that hold the same grid",
     )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
