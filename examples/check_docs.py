@@ -800,8 +800,13 @@ def _benchmark_output(command: str) -> str:
     return subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=7200).stdout
 
 
-def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
-    """The doc with the table block rewritten from a fresh run, and the rows that differ."""
+def check_table(doc: str, table: Table, force: bool = False) -> tuple[str, list[str]]:
+    """The doc with the table block rewritten from a fresh run, and the rows that differ.
+
+    A block whose rows all agree keeps the doc's run (its seconds), unless ``force``: when
+    another block of the same command changed, so that a table and its summary lines are
+    always of one run.
+    """
     span = _marked(doc, "table", table.name)
     if span is None:
         return doc, [f"{table.doc}: no <!-- table: {table.name} --> block"]
@@ -819,7 +824,7 @@ def check_table(doc: str, table: Table) -> tuple[str, list[str]]:
     ]
     if len(old_rows) != len(new_rows):
         problems.append(f"{table.doc} [{table.name}]: {len(old_rows)} rows, {len(new_rows)} now")
-    if not problems:  # keep the doc's run (its seconds) when every other cell agrees
+    if not problems and not force:  # keep the doc's run (its seconds): every other cell agrees
         return doc, []
     return doc[:body] + new + "\n" + doc[end:], problems
 
@@ -954,10 +959,15 @@ def main(argv: list[str] | None = None) -> int:
     if only is None or "reproduction" in only:
         docs[REPRODUCTION], found = check_generated(doc(REPRODUCTION), REPRODUCTION)
         problems += found
-    for table in TABLES if args.tables else ():
-        if only is None or table.name in only:
-            docs[table.doc], found = check_table(doc(table.doc), table)
-            problems += found
+    tables = [t for t in TABLES if args.tables and (only is None or t.name in only)]
+    changed = set()
+    for table in tables:
+        docs[table.doc], found = check_table(doc(table.doc), table)
+        problems += found
+        changed |= {table.command} if found else set()
+    for table in tables:  # one run's blocks together: a table's rows and its summary
+        if table.command in changed:
+            docs[table.doc], _ = check_table(doc(table.doc), table, force=True)
     if args.write:
         for name, text in docs.items():
             (ROOT / name).write_text(text)

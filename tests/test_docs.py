@@ -60,3 +60,29 @@ def test_a_benchmark_table_is_compared_but_for_its_seconds() -> None:
     assert check_docs._pick(printed, header) == f"{header}\n|---|---|---|---|---|\n{row}"
     summary = "iterations: median 102, 90th percentile 327"
     assert check_docs._pick(f"x\n{summary}\n", "iterations: median 1") == summary
+
+
+def test_a_table_and_its_summary_are_written_from_one_run(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A summary rewritten (its worst case changed) takes its table's rows along, though
+    these differ only in seconds: the README quoted one run's summary over another's rows."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        import check_docs
+    finally:
+        sys.path.pop(0)
+    header = "| case | its | solve [s] |"
+    doc = (
+        f"<!-- table: t -->\n{header}\n|---|---|---|\n| a | 3 | 0.10 |\n<!-- /table -->\n"
+        "<!-- table: t-summary -->\ntime ratio: median 2, worst a\n<!-- /table -->\n"
+    )
+    fresh = f"{header}\n|---|---|---|\n| a | 3 | 0.30 |\n\ntime ratio: median 5, worst b\n"
+    monkeypatch.setattr(check_docs, "_benchmark_output", lambda command: fresh)
+    rows, summary = (check_docs.Table(n, "D.md", "python b.py") for n in ("t", "t-summary"))
+    kept, found = check_docs.check_table(doc, rows)
+    assert kept == doc and not found  # the doc's seconds kept
+    written, found = check_docs.check_table(doc, summary)
+    assert found and "worst b" in written and "0.10" in written
+    forced, _ = check_docs.check_table(written, rows, force=True)
+    assert "0.30" in forced and "0.10" not in forced and "worst b" in forced
