@@ -960,12 +960,14 @@ def main(argv: list[str] | None = None) -> int:
         docs[REPRODUCTION], found = check_generated(doc(REPRODUCTION), REPRODUCTION)
         problems += found
     tables = [t for t in TABLES if args.tables and (only is None or t.name in only)]
-    changed = set()
+    kept = []  # the blocks that keep the doc's run
     for table in tables:
         docs[table.doc], found = check_table(doc(table.doc), table)
         problems += found
-        changed |= {table.command} if found else set()
-    for table in tables:  # one run's blocks together: a table's rows and its summary
+        if not found:
+            kept.append(table)
+    changed = {t.command for t in tables if t not in kept}
+    for table in kept:  # one run's blocks together: a table's rows and its summary
         if table.command in changed:
             docs[table.doc], _ = check_table(doc(table.doc), table, force=True)
     if args.write:
