@@ -72,7 +72,11 @@ WARM_VIOLATION = 1e-6  # a start this feasible is polished on its own active set
 # An exchange round's start (the last optimum, violating only the rows at the added times)
 # is polished on its active set and the added rows when it violates them by less than this.
 EXCHANGE_VIOLATION = 1e-2
-WARM_ROUNDS = 3  # polish runs from a feasible start before the interior point
+# Polish runs from a feasible start before the interior point. A third never confirmed a
+# set: on the 21 free-period and more-subsection cases of
+# benchmarks/bench_options.py (whose start is the simpler problem's optimum) 2 instead of 3
+# ended at the same J, 231 iterations fewer (4631 instead of 4862).
+WARM_ROUNDS = 2
 # The same from an exchange round's start: Bolt with every physical limit took 663
 # iterations in 7 rounds instead of 3203 with 3.
 EXCHANGE_ROUNDS = 10
@@ -400,12 +404,15 @@ def _polished(
     at an interior point), which also picks the corrections. Each polish
     starts from ``x``, except after one on the right set that ran out of
     iterations, which the next continues.
+    A run on the right set that trust-constr stopped on its own test is continued by the
+    next, until one stops so again no lower.
     Returns the polish run (None if no run on a confirmed set was accepted in
     ``rounds`` runs) and the iterations they took.
     """
     if active is None:
         active = guess_active(ratio)
     scaled, iterations = _Scaled(nlp, cons, x, 1e-8), 0
+    stalled: float | None = None  # J where a polish on the right set stopped on its own test
     for _ in range(rounds):
         if iterations >= maxiter or cons.n_eq + len(active) > nlp.n_x:
             break  # out of budget, or more equalities than unknowns: not a KKT point's set
@@ -419,9 +426,20 @@ def _polished(
         if right and _accepted(run):
             run.active = active
             return run, iterations
+        if right and run.status in _OWN_STOPS and stalled is not None and not _lower(run, stalled):
+            # trust-constr's own xtol stop twice, the second no lower: from here each run
+            # repeats the last (the lumped human stopped 7 times at one point, 14 iterations
+            # each, its optimality 1.7e-5 against a tolerance of 1.1e-5).
+            break
         if right:
+            stalled = run.fun if run.status in _OWN_STOPS else None
             scaled = _Scaled(nlp, cons, run.x, 1e-8)  # the right set, not finished: go on
     return None, iterations
+
+
+def _lower(run: Any, j: float) -> bool:
+    """Whether a run ended lower than ``j`` by more than ``IMPROVEMENT`` relative."""
+    return bool(run.fun < j - IMPROVEMENT * abs(j))
 
 
 def _attempt(

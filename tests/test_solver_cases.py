@@ -131,3 +131,28 @@ def test_a_solution_as_the_start_stays_put(biped: Biped) -> None:
     assert again.info.success and again.info.iterations <= 3, again.info.message
     assert abs(again.J - first.J) <= 1e-12 * first.J
     np.testing.assert_allclose(again.x, first.x, rtol=0, atol=1e-8)
+
+
+def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
+    monkeypatch: pytest.MonkeyPatch, biped: Biped
+) -> None:
+    """Each polish from where the last stopped on trust-constr's own test, no lower, would
+    repeat it: two such runs end the polishing (the lumped human ran 8)."""
+    problem = GaitProblem(biped, GaitOptions())
+    sol = solve_problem(problem)
+    cons = solver.Constraints(problem, sol.x)
+    slack = np.maximum(cons.inequality(sol.x), 0.0)
+    holds = np.flatnonzero(slack < 1e-6)
+    real, runs = solver._trust_constr, []
+
+    def stalls(*args: object, **kwargs: object) -> object:
+        res = real(*args, **kwargs)  # type: ignore[arg-type]
+        res.status = 2  # as if trust-constr's xtol test had stopped it, short of the KKT test
+        runs.append(res.fun)
+        return res
+
+    monkeypatch.setattr(solver, "_trust_constr", stalls)
+    monkeypatch.setattr(solver, "_accepted", lambda res: False)
+    polish, _ = solver._polished(problem, cons, sol.x, slack, 400, 8, holds)
+    assert polish is None
+    assert len(runs) == 2
