@@ -396,9 +396,12 @@ def _simplest_quotes() -> tuple[Quote, ...]:
     return tuple(rows)
 
 
-def _robot(robot: str, trunk: str, restarts: int = 0, **options: object) -> dict[str, float]:
+def _robot(
+    robot: str, trunk: str, restarts: int = 0, guess: bool = False, **options: object
+) -> dict[str, float]:
     """The default solve of a reduced robot; with ``restarts``, how many of the starts of
-    ``solve_best`` end at the best J (to 1e-8) and that J."""
+    ``solve_best`` end at the best J (to 1e-8) and that J; with ``guess``, the J of the solve
+    from the initial guess alone."""
     table = robot_table(robot, trunk)
     urdf = Path(tempfile.mkdtemp()) / f"{table.name}.urdf"
     urdf.write_text(biped_urdf(table))
@@ -411,6 +414,8 @@ def _robot(robot: str, trunk: str, restarts: int = 0, **options: object) -> dict
         out["best"] = best.J
         out["found"] = sum(ok and abs(j - best.objective) <= 1e-8 * j for _, j, ok in report)
         out["starts"] = len(report)
+    if guess:
+        out["guess"] = solve_problem(problem, problem.initial_guess()).J
     return out | {
         "leg": table.thigh.length + table.shank.length,
         "legs_kg": 2 * (table.thigh.mass + table.shank.mass),
@@ -427,7 +432,7 @@ def _robot(robot: str, trunk: str, restarts: int = 0, **options: object) -> dict
 
 def human() -> dict[str, float]:
     drop = _robot("human", "drop", restarts=8, period=0.55, step_length=0.6)
-    lump = _robot("human", "lump", restarts=2, period=0.55, step_length=0.6)
+    lump = _robot("human", "lump", restarts=2, guess=True, period=0.55, step_length=0.6)
     return {f"d{k}": v for k, v in drop.items()} | {f"l{k}": v for k, v in lump.items()}
 
 
@@ -507,7 +512,8 @@ SOURCES = (
             Quote("README.md", "With the trunk lumped ({lhip:.1f} kg at the hip) J = {lJ:.6f}"),
             Quote("README.md", "({lits:d} iterations); this model is multi-modal"),
             Quote("README.md", "`--restarts 8` finds it from {dfound:d} of {dstarts:d} starts"),
-            Quote("README.md", "multi-modal: `--restarts 2` reaches J =\n{lbest:.6f}, so"),
+            Quote("README.md", "from the initial guess alone the solve ends at\nJ = {lguess:.6f}"),
+            Quote("README.md", "`--restarts 2` finds J = {lbest:.6f}"),
         ),
     ),
     Source(
@@ -685,6 +691,7 @@ TABLES = (
     Table("peer", "README.md", "python benchmarks/bench_peer.py"),
     Table("peer-summary", "README.md", "python benchmarks/bench_peer.py"),
     Table("options", "README.md", "python benchmarks/bench_options.py"),
+    Table("starts", "README.md", "python benchmarks/bench_starts.py"),
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("physical", "README.md", "python benchmarks/bench_physical.py"),

@@ -39,6 +39,7 @@ from .model_class import (
     find_toe,
     joint_axis,
     parse_urdf,
+    scaled_inertials,
 )
 
 __all__ = ["Biped", "LinkParameters", "exchange_angles", "exchange_rates"]
@@ -108,7 +109,7 @@ class Biped:
     def __init__(
         self, urdf_xml: str, source: str = "<string>", tolerances: Tolerances | None = None
     ) -> None:
-        self.source = source
+        self.source, self.urdf_xml = source, urdf_xml
         self.tolerances = tolerances or Tolerances()
         robot = parse_urdf(urdf_xml, source)
         self.reduction = robot.reduction  # where a reduced robot's URDF came from, or None
@@ -130,6 +131,8 @@ class Biped:
         )
         self.axis_sign, self.theta_offset, self._points = self._conventions()
         names = [_body_name(self.model, j) for j in range(1, N_LINKS + 1)]
+        #: The links fixed to the leg links that carry mass (a hip mass, a lumped trunk).
+        self.extra_links = {n for n, m in masses.items() if m > 0 and n not in names}
         self.adjustments += mirror_legs(
             self.model,
             self.toe_id,
@@ -265,6 +268,11 @@ class Biped:
             name = _body_name(self.model, i + 1)
             out.append(LinkParameters(name, length, mass, along, inertia, forward))
         return tuple(out)
+
+    def with_extra_masses(self, fraction: float) -> Biped:
+        """This biped with the mass and inertia of its ``extra_links`` times ``fraction``."""
+        xml = scaled_inertials(self.urdf_xml, self.extra_links, fraction)
+        return Biped(xml, f"{self.source} (extra masses x {fraction:g})", self.tolerances)
 
     @property
     def total_mass(self) -> float:

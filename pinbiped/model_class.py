@@ -47,6 +47,7 @@ __all__ = [
     "find_toe",
     "joint_axis",
     "parse_urdf",
+    "scaled_inertials",
 ]
 
 N_JOINTS = 4
@@ -144,6 +145,26 @@ def parse_urdf(xml: str, source: str) -> UrdfRobot:
     for link in robot.links:
         _check_link(link, source)
     return robot
+
+
+def scaled_inertials(xml: str, links: set[str], fraction: float) -> str:
+    """The URDF with the mass and inertia of ``links`` times ``fraction`` (the rest as is).
+
+    ``xml`` must have passed :func:`parse_urdf`.
+    """
+    root = etree.fromstring(xml.encode("utf-8"))
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if link.get("name") not in links or inertial is None:
+            continue
+        for element, keys in (
+            (inertial.find("mass"), ("value",)),
+            (inertial.find("inertia"), _INERTIA_DEFAULTS),
+        ):
+            for key in keys if element is not None else ():
+                if element.get(key) is not None:
+                    element.set(key, repr(fraction * float(element.get(key))))
+    return str(etree.tostring(root, encoding="unicode"))
 
 
 # -- reading the elements, as yourdfpy (0.0.5x) reads them ---------------------------------

@@ -110,6 +110,18 @@ RUNS: tuple[tuple[bool, float, int, tuple[float, float]], ...] = (
 # 14-21 % higher on the human models with the stance knee locked.
 WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 
+# A biped with extra masses (a hip mass, a lumped trunk: Biped.extra_links) is solved with
+# them at these fractions of their own in turn, then itself from that optimum, and from the
+# initial guess too, the lower kept. benchmarks/bench_starts.py: on 18 multi-modal cases
+# (the lumped human at 0.45-0.8 s and steps 0.5-0.7 m, a 5 kg hip mass, the lumped Bolt,
+# the rods and Table 1 at long periods) it reaches the lowest J of itself, the guess alone
+# and --restarts 4 on all 18, the guess alone on 13 (the lumped Bolt at 1 s: J 4 times
+# higher), in 5897 iterations instead of 2306. On benchmarks/bench_options.py's 152 cases:
+# J lower on 6 (-0.5 % to -75 %), higher on 1 (the lumped human's work, +1.5e-5), 36139
+# iterations instead of 21846. Of other schedules (an earlier study, not in the repo)
+# 0, 1/3, 2/3 missed 4 of 17 cases and 0.9 then 1 one; without the guess's solve, J was up
+# to 12 times higher on 3 of bench_options' cases.
+EXTRA_MASS_STEPS = (0.5, 0.75)
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
 
@@ -595,7 +607,7 @@ def _solve_fixed(
     start = None if x0 is not None else _default_start(problem, maxiter)
     if start is None:
         return _solve_from(problem, x0, maxiter, warm_violation)
-    what, simpler, x0 = start
+    what, simpler, x0, guess_too = start
     spent = simpler.info.iterations
     if spent >= maxiter:
         return _unsolved(problem, x0, simpler, what)
@@ -606,7 +618,7 @@ def _solve_fixed(
         note = f"; started from the optimum of {what}"
     solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
-    if torque and spent < maxiter and improves(*_kept(simpler), *_kept(first)):
+    if torque and spent < maxiter and (guess_too or improves(*_kept(simpler), *_kept(first))):
         fallback = _solve_from(problem, None, maxiter - spent, warm_violation, spent)
         solved.append(fallback)
         note += f", which ended at J = {first.J:.6g}, and from the initial guess"
@@ -797,10 +809,12 @@ def _solve_continuous(problem: GaitProblem, x0: np.ndarray | None, maxiter: int)
     return Solution(solution.problem, solution.x, info)
 
 
-def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
+def _default_start(
+    problem: GaitProblem, maxiter: int
+) -> tuple[str, Solution, np.ndarray, bool] | None:
     """The start of a solve given none: the optimum of a simpler problem that leads to the
-    problem's own (what it is, its solve, the start in the problem's x), or None for the
-    problem's ``initial_guess()``."""
+    problem's own (what it is, its solve, the start in the problem's x, whether the problem
+    is solved from the initial guess too), or None for the problem's ``initial_guess()``."""
     opt = problem.options
     if opt.objective != "torque":
         # The work objectives are flat along torque-free motions and non-smooth where a
@@ -819,11 +833,35 @@ def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, n
         # From the optimum on one subsection, which the finer space contains (the start
         # has its J; C³ at the inner knots, as a septic is C∞).
         what, simpler = "one subsection", replace(opt, segments=1)
+    elif problem.biped.extra_links and not problem.physical.n_rows:
+        return _continued(problem, maxiter)
     else:
         return None
     solution = solve_problem(GaitProblem(problem.biped, simpler), None, maxiter)
     x = _refined(solution, problem) if simpler.segments != opt.segments else solution.x
-    return what, solution, x
+    return what, solution, x, False
+
+
+def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray, bool]:
+    """The optimum with the biped's extra masses (a hip mass, a lumped trunk) at each of
+    ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess: the start
+    of the model's solve, which is solved from the initial guess too (the lower kept)."""
+    x: np.ndarray | None = None
+    iterations, seconds, solution = 0, 0.0, None
+    for fraction in EXTRA_MASS_STEPS:
+        lighter = GaitProblem(problem.biped.with_extra_masses(fraction), problem.options)
+        start = lighter.initial_guess() if x is None else x  # given: no continuation of its own
+        solution = solve_problem(lighter, start, max(maxiter - iterations, 1))
+        iterations += solution.info.iterations
+        seconds += solution.info.seconds
+        x = solution.x
+        if iterations >= maxiter:
+            break
+    assert solution is not None and x is not None
+    steps = " then ".join(f"{f:g}" for f in EXTRA_MASS_STEPS)
+    info = replace(solution.info, iterations=iterations, seconds=seconds)
+    what = f"the model with its extra masses times {steps}"
+    return what, replace(solution, info=info), x, True
 
 
 def _refined(coarse: Solution, fine: GaitProblem) -> np.ndarray:

@@ -110,3 +110,26 @@ def test_binary_file_is_refused(tmp_path) -> None:
     path.write_bytes(bytes(range(256)))
     with pytest.raises(ModelError, match="not a UTF-8 text file"):
         Biped.from_urdf(path)
+
+
+def test_extra_masses_are_scaled_alone(biped: Biped) -> None:
+    """A hip mass is an extra link; scaling it leaves the legs and the rest of the model be."""
+    from dataclasses import replace
+
+    import pinocchio as pin
+
+    from pinbiped.urdf import PRESETS, biped_urdf
+
+    assert biped.extra_links == set()  # Table 1: the four links alone
+    heavy = Biped(biped_urdf(replace(PRESETS["table1"], name="hip5", hip_mass=5.0)), "hip5")
+    assert heavy.extra_links == {"hip_mass"}
+    lighter = heavy.with_extra_masses(0.25)
+    assert lighter.extra_links == {"hip_mass"}
+    assert lighter.total_mass == pytest.approx(biped.total_mass + 1.25, abs=1e-12)
+    # The hip mass is merged into the stance thigh, the link it is fixed to; the rest as is.
+    assert [lighter.links[i] for i in (0, 2, 3)] == [heavy.links[i] for i in (0, 2, 3)]
+    assert lighter.links[1].mass == pytest.approx(biped.links[1].mass + 1.25, abs=1e-12)
+    q, v, a = np.array([0.1, -0.2, 0.3, 0.4]), np.ones(4), np.zeros(4)
+    # RNEA is linear in the masses: the torque of 1/4 of the hip mass, by interpolation.
+    tau = [pin.rnea(b.model, b.data, q, v, a).copy() for b in (biped, lighter, heavy)]
+    assert np.allclose(tau[1], 0.75 * tau[0] + 0.25 * tau[2], atol=1e-12)

@@ -156,3 +156,22 @@ def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
     polish, _ = solver._polished(problem, cons, sol.x, slack, 400, 8, holds)
     assert polish is None
     assert len(runs) == 2
+
+
+def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
+    """The lumped human at 0.55 s: from the initial guess alone J = 1278.86; the default
+    solve, by continuation in the hip mass (0.5, then 0.75 of it), ends at the lowest J a
+    multi-start finds (1218.925003, benchmarks/bench_starts.py), never above the guess's."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
+    problem = GaitProblem(biped, GaitOptions(period=0.55, step_length=0.6))
+    default = solve_problem(problem)
+    guess = solve_problem(problem, problem.initial_guess())
+    assert default.info.success and guess.info.success
+    assert abs(default.J - 1218.925003) <= 1e-9 * 1218.925003
+    assert guess.J > 1.04 * default.J
+    assert "extra masses times 0.5 then 0.75" in default.info.message
+    assert "and from the initial guess" in default.info.message
+    assert default.info.iterations > guess.info.iterations  # the guess's solve is counted

@@ -1,0 +1,109 @@
+"""Does the default solve reach the lowest J a multi-start finds? On multi-modal cases.
+
+    python benchmarks/bench_starts.py [--restarts K] [--workers N] [--only SUBSTRING]
+
+For each case (the lumped human at several periods and step lengths, a 5 kg hip mass, the
+lumped Bolt, the uniform rods and Table 1 at long periods), in a fresh worker process: the
+default solve (the CLI's: default start, default iteration limit), the solve from the
+initial guess alone
+(``solve_problem(problem, problem.initial_guess())``), and ``solve_best`` with K seeded
+random restarts besides the default start (the lowest J of them all is the lowest known).
+Prints one row per case (J and iterations of each) and how many cases each reaches the
+lowest known J on (within 1e-7 relative); exits 1 if the default misses one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import sys
+from typing import Any
+
+from bench_options import _biped  # this script's folder is on sys.path
+from bench_solve import cpu
+
+CASES: dict[str, tuple[str, dict[str, float]]] = {
+    **{
+        f"human_lump T {t:g}": ("human_lump", {"period": t, "step_length": 0.6})
+        for t in (0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8)
+    },
+    "human_lump step 0.5": ("human_lump", {"period": 0.6, "step_length": 0.5}),
+    "human_lump step 0.7": ("human_lump", {"period": 0.6, "step_length": 0.7}),
+    **{f"hip5 T {t:g}": ("hip5", {"period": t, "step_length": 0.35}) for t in (0.8, 1.0, 1.3)},
+    **{
+        f"bolt_lump T {t:g}": ("bolt_lump", {"period": t, "step_length": 0.156}) for t in (0.4, 1.0)
+    },
+    **{f"rod T {t:g}": ("rod", {"period": t, "step_length": 0.35}) for t in (1.0, 1.15, 1.3)},
+    "table1 T 1.3": ("table1", {"period": 1.3, "step_length": 0.35}),
+}
+SAME = 1e-7  # relative: the same optimum
+
+
+def run(job: tuple[str, int]) -> dict[str, Any]:
+    """The three solves of one case."""
+    import tempfile
+    from pathlib import Path
+
+    from pinbiped import GaitOptions, GaitProblem
+    from pinbiped.solver import solve_best, solve_problem
+
+    name, restarts = job
+    model, fields = CASES[name]
+    biped = _biped(model)
+    problem = GaitProblem(biped, GaitOptions(**fields))
+    default = solve_problem(problem)
+    guess = solve_problem(problem, problem.initial_guess())
+    with tempfile.TemporaryDirectory() as tmp:  # solve_best's workers load the URDF
+        urdf = Path(tmp) / f"{model}.urdf"
+        urdf.write_text(biped.urdf_xml)
+        best, _ = solve_best(problem, str(urdf), restarts)
+    solved = [s for s in (default, guess, best) if s.info.success]
+    lowest = min(s.J for s in solved) if solved else float("nan")
+    return {
+        "case": name,
+        "lowest": lowest,
+        "default": (default.J, default.info.iterations, default.info.success),
+        "guess": (guess.J, guess.info.iterations, guess.info.success),
+        "restarts": (best.J, best.info.iterations, best.info.success),
+    }
+
+
+def _reaches(entry: tuple[float, int, bool], lowest: float) -> bool:
+    return entry[2] and entry[0] <= lowest * (1 + SAME)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--restarts", type=int, default=4, help="random restarts of solve_best (4)")
+    p.add_argument("--workers", type=int, default=2, help="processes solving the cases (2)")
+    p.add_argument("--only", default="", help="cases whose name contains this")
+    args = p.parse_args(argv)
+    todo = [(name, args.restarts) for name in CASES if args.only in name]
+    print(f"# {cpu()}, {multiprocessing.cpu_count()} cores, {len(todo)} cases")
+    print(f"| case | lowest J | default J (its) | guess J (its) | --restarts {args.restarts} J |")
+    print("|---|---|---|---|---|")
+    rows = []
+    with multiprocessing.get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
+        for row in pool.imap(run, todo):
+            rows.append(row)
+            cells = []
+            for key in ("default", "guess"):
+                j, its, ok = row[key]
+                mark = "" if _reaches(row[key], row["lowest"]) else " (higher)"
+                cells.append(f"{j:.10g} ({its}){mark}" if ok else f"not converged ({its})")
+            print(
+                f"| {row['case']} | {row['lowest']:.10g} | {cells[0]} | {cells[1]} | "
+                f"{row['restarts'][0]:.10g} |",
+                flush=True,
+            )
+    counts = {k: sum(_reaches(r[k], r["lowest"]) for r in rows) for k in ("default", "guess")}
+    its = {k: sum(r[k][1] for r in rows) for k in ("default", "guess")}
+    print(
+        f"\nlowest J reached: default {counts['default']} of {len(rows)} ({its['default']} "
+        f"iterations in all), initial guess alone {counts['guess']} ({its['guess']})"
+    )
+    return 0 if counts["default"] == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
