@@ -14,6 +14,9 @@ per model, per objective); exits 1 if a case does not converge.
 
 from __future__ import annotations
 
+import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and the tests run)
+
+# isort: split
 import argparse
 import json
 import multiprocessing

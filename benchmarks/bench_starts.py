@@ -14,6 +14,9 @@ lowest known J on (within 1e-7 relative); exits 1 if the default misses one.
 
 from __future__ import annotations
 
+import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and the tests run)
+
+# isort: split
 import argparse
 import multiprocessing
 import sys

@@ -32,6 +32,9 @@ them as measured, with the machine named.
 
 from __future__ import annotations
 
+import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and the tests run)
+
+# isort: split
 import argparse
 import functools
 import json
