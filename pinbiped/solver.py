@@ -510,7 +510,10 @@ def solve_problem(
     bias; if that set is not confirmed the run is repeated to the end.
     Unless ``x0`` is given, the work objectives start from the torque
     optimum, a free period from the optimum at its start period, more
-    subsections from the optimum on one subsection. Iterations and seconds
+    subsections from the optimum on one subsection, a biped with extra masses
+    (``Biped.extra_links``: a hip mass, a lumped trunk) from a continuation
+    in them (``EXTRA_MASS_STEPS``, at the check times alone) and from the
+    initial guess, the lower kept (not with physical limits). Iterations and seconds
     are the totals of all runs, that solve's included.
 
     Args:
@@ -848,8 +851,11 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     of the model's solve, which is solved from the initial guess too (the lower kept)."""
     x: np.ndarray | None = None
     iterations, seconds, solution = 0, 0.0, None
+    # A start: at the check times alone (a clearance held over the whole swing would solve
+    # every lighter model in rounds, each round with a budget of its own).
+    options = replace(problem.options, continuous_clearance=False)
     for fraction in EXTRA_MASS_STEPS:
-        lighter = GaitProblem(problem.biped.with_extra_masses(fraction), problem.options)
+        lighter = GaitProblem(problem.biped.with_extra_masses(fraction), options)
         start = lighter.initial_guess() if x is None else x  # given: no continuation of its own
         solution = solve_problem(lighter, start, max(maxiter - iterations, 1))
         iterations += solution.info.iterations

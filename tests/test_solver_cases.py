@@ -175,3 +175,17 @@ def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     assert "extra masses times 0.5 then 0.75" in default.info.message
     assert "and from the initial guess" in default.info.message
     assert default.info.iterations > guess.info.iterations  # the guess's solve is counted
+
+
+def test_the_continuation_of_a_clearance_over_the_whole_swing_stays_in_budget() -> None:
+    """The lighter models are solved at the check times alone: held over the whole swing,
+    each was solved in rounds with budgets of their own, and the lumped human's solve
+    ended "not converged" at 13098 iterations against a budget of 3000."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
+    options = GaitOptions(period=0.55, step_length=0.6, continuous_clearance=True)
+    sol = solve_problem(GaitProblem(biped, options))
+    assert sol.info.success, sol.info.message
+    assert sol.info.iterations <= solver.MAX_ITERATIONS
