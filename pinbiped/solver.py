@@ -30,7 +30,7 @@ from .active_set import Constraints, activity, check_active, guess_active
 from .adjustments import Tolerances
 from .continuous import MAX_ROUNDS, ROW_TOL, lowest, needed, with_minima
 from .elastic import ElasticProblem
-from .errors import ExecutorError, InputError
+from .errors import ExecutorError, InputError, ModelError
 from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
@@ -845,17 +845,25 @@ def _default_start(
     return what, solution, x, False
 
 
-def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray, bool]:
+def _continued(
+    problem: GaitProblem, maxiter: int
+) -> tuple[str, Solution, np.ndarray, bool] | None:
     """The optimum with the biped's extra masses (a hip mass, a lumped trunk) at each of
     ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess: the start
-    of the model's solve, which is solved from the initial guess too (the lower kept)."""
+    of the model's solve, which is solved from the initial guess too (the lower kept).
+    None if a lighter model is not of the model class: extra links that are parts of one
+    leg, and scaled leave the legs no mirror images."""
+    try:
+        bipeds = [problem.biped.with_extra_masses(f) for f in EXTRA_MASS_STEPS]
+    except ModelError:
+        return None
     x: np.ndarray | None = None
     iterations, seconds, solution = 0, 0.0, None
     # A start: at the check times alone (a clearance held over the whole swing would solve
     # every lighter model in rounds, each round with a budget of its own).
     options = replace(problem.options, continuous_clearance=False)
-    for fraction in EXTRA_MASS_STEPS:
-        lighter = GaitProblem(problem.biped.with_extra_masses(fraction), options)
+    for biped in bipeds:
+        lighter = GaitProblem(biped, options)
         start = lighter.initial_guess() if x is None else x  # given: no continuation of its own
         solution = solve_problem(lighter, start, max(maxiter - iterations, 1))
         iterations += solution.info.iterations
