@@ -845,9 +845,7 @@ def _default_start(
     return what, solution, x, False
 
 
-def _continued(
-    problem: GaitProblem, maxiter: int
-) -> tuple[str, Solution, np.ndarray, bool] | None:
+def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray, bool] | None:
     """The optimum with the biped's extra masses (a hip mass, a lumped trunk) at each of
     ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess: the start
     of the model's solve, which is solved from the initial guess too (the lower kept).
