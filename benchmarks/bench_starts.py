@@ -56,7 +56,7 @@ def run(job: tuple[str, int]) -> dict[str, Any]:
     problem = GaitProblem(biped, GaitOptions(**fields))
     default = solve_problem(problem)
     guess = solve_problem(problem, problem.initial_guess())
-    with tempfile.TemporaryDirectory() as tmp:  # solve_best's workers load the URDF
+    with tempfile.TemporaryDirectory() as tmp:  # solve_best takes the model's URDF path
         urdf = Path(tmp) / f"{model}.urdf"
         urdf.write_text(biped.urdf_xml)
         best, _ = solve_best(problem, str(urdf), restarts)

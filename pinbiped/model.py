@@ -131,7 +131,8 @@ class Biped:
         )
         self.axis_sign, self.theta_offset, self._points = self._conventions()
         names = [_body_name(self.model, j) for j in range(1, N_LINKS + 1)]
-        #: The links fixed to the leg links that carry mass (a hip mass, a lumped trunk).
+        #: The links fixed to the leg links that carry mass (a hip mass, a lumped trunk,
+        #: feet): the masses a default solve continues in (:mod:`pinbiped.solver`).
         self.extra_links = {n for n, m in masses.items() if m > 0 and n not in names}
         self.adjustments += mirror_legs(
             self.model,

@@ -439,7 +439,7 @@ def _polished(
             run.active = active
             return run, iterations
         if right and run.status in _OWN_STOPS and stalled is not None and not _lower(run, stalled):
-            # trust-constr's own xtol stop twice, the second no lower: from here each run
+            # trust-constr's own stop (xtol, gtol) twice, the second no lower: from here each run
             # repeats the last (the lumped human stopped 7 times at one point, 14 iterations
             # each, its optimality 1.7e-5 against a tolerance of 1.1e-5).
             break
@@ -607,10 +607,12 @@ def _solve_fixed(
     that start's J (or fails) is solved from the initial guess too, and the lower kept:
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
     1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. One budget for them all."""
+    if x0 is None and _continuable(problem):
+        return _solve_continued(problem, maxiter, warm_violation)
     start = None if x0 is not None else _default_start(problem, maxiter)
     if start is None:
         return _solve_from(problem, x0, maxiter, warm_violation)
-    what, simpler, x0, guess_too = start
+    what, simpler, x0 = start
     spent = simpler.info.iterations
     if spent >= maxiter:
         return _unsolved(problem, x0, simpler, what)
@@ -621,7 +623,7 @@ def _solve_fixed(
         note = f"; started from the optimum of {what}"
     solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
-    if torque and spent < maxiter and (guess_too or improves(*_kept(simpler), *_kept(first))):
+    if torque and spent < maxiter and improves(*_kept(simpler), *_kept(first)):
         fallback = _solve_from(problem, None, maxiter - spent, warm_violation, spent)
         solved.append(fallback)
         note += f", which ended at J = {first.J:.6g}, and from the initial guess"
@@ -636,6 +638,57 @@ def _solve_fixed(
         seconds=sum(s.info.seconds for s in solved),
     )
     return Solution(best.problem, best.x, info)
+
+
+def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
+    """:func:`_solve_fixed` of a biped with extra masses: from the initial guess, then with
+    the budget left from the optimum of a continuation in them (:func:`_continued`), the
+    lower kept. The guess first: a small budget ends where the guess alone would."""
+    guess = _solve_from(problem, None, maxiter, warm_violation)
+    spent = guess.info.iterations
+    start = _continued(problem, maxiter - spent)
+    if start is None:
+        return guess
+    what, simpler, x = start
+    spent += simpler.info.iterations
+    solved, best = [guess, simpler], guess
+    note = f"; solved from the initial guess (J = {guess.J:.6g})"
+    if spent < maxiter:
+        first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
+        solved.append(first)
+        note += f" and from the optimum of {what} (J = {first.J:.6g}"
+        note += "" if first.info.success else ", not converged"
+        if improves(*_kept(first), *_kept(guess)):
+            best = first
+            note += ", kept, the lower"
+        note += ")"
+    else:
+        note += f"; the budget ran out in the solve of {what}"
+    counts = ", ".join(str(s.info.iterations) for s in solved)
+    info = replace(
+        best.info,
+        message=(
+            f"{best.info.message}{note}; iterations from the guess, of the continuation, "
+            f"then from its optimum: {counts}"
+        ),
+        iterations=sum(s.info.iterations for s in solved),
+        seconds=sum(s.info.seconds for s in solved),
+    )
+    return Solution(best.problem, best.x, info)
+
+
+def _continuable(problem: GaitProblem) -> bool:
+    """Whether the problem is solved by continuation in the biped's extra masses: a torque
+    objective at a fixed period on one subsection (the other default starts lead there),
+    without physical limits."""
+    opt = problem.options
+    return bool(
+        problem.biped.extra_links
+        and opt.objective == "torque"
+        and opt.period_bounds is None
+        and opt.segments == 1
+        and not problem.physical.n_rows
+    )
 
 
 def _unsolved(problem: GaitProblem, x: np.ndarray, simpler: Solution, what: str) -> Solution:
@@ -812,12 +865,10 @@ def _solve_continuous(problem: GaitProblem, x0: np.ndarray | None, maxiter: int)
     return Solution(solution.problem, solution.x, info)
 
 
-def _default_start(
-    problem: GaitProblem, maxiter: int
-) -> tuple[str, Solution, np.ndarray, bool] | None:
+def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
     """The start of a solve given none: the optimum of a simpler problem that leads to the
-    problem's own (what it is, its solve, the start in the problem's x, whether the problem
-    is solved from the initial guess too), or None for the problem's ``initial_guess()``."""
+    problem's own (what it is, its solve, the start in the problem's x), or None for the
+    problem's ``initial_guess()``."""
     opt = problem.options
     if opt.objective != "torque":
         # The work objectives are flat along torque-free motions and non-smooth where a
@@ -836,44 +887,47 @@ def _default_start(
         # From the optimum on one subsection, which the finer space contains (the start
         # has its J; C³ at the inner knots, as a septic is C∞).
         what, simpler = "one subsection", replace(opt, segments=1)
-    elif problem.biped.extra_links and not problem.physical.n_rows:
-        return _continued(problem, maxiter)
     else:
         return None
     solution = solve_problem(GaitProblem(problem.biped, simpler), None, maxiter)
     x = _refined(solution, problem) if simpler.segments != opt.segments else solution.x
-    return what, solution, x, False
+    return what, solution, x
 
 
-def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray, bool] | None:
+def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
     """The optimum with the biped's extra masses (a hip mass, a lumped trunk) at each of
-    ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess: the start
-    of the model's solve, which is solved from the initial guess too (the lower kept).
-    None if a lighter model is not of the model class: extra links that are parts of one
-    leg, and scaled leave the legs no mirror images."""
+    ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess, in at most
+    ``maxiter`` iterations: what it is, its solves (summed), its x. None without a budget,
+    or if a lighter model is not the same biped lighter (extra links that are parts of one
+    leg: scaled, the legs are no mirror images, refused or made so)."""
+    if maxiter < 1:
+        return None
+    biped = problem.biped
     try:
-        bipeds = [problem.biped.with_extra_masses(f) for f in EXTRA_MASS_STEPS]
+        bipeds = [biped.with_extra_masses(f) for f in EXTRA_MASS_STEPS]
     except ModelError:
+        return None
+    if any(len(b.adjustments) != len(biped.adjustments) for b in bipeds):
         return None
     x: np.ndarray | None = None
     iterations, seconds, solution = 0, 0.0, None
-    # A start: at the check times alone (a clearance held over the whole swing would solve
-    # every lighter model in rounds, each round with a budget of its own).
+    done: list[float] = []
+    # At the check times alone (a clearance held over the whole swing would solve every
+    # lighter model in rounds, each round with a budget of its own).
     options = replace(problem.options, continuous_clearance=False)
-    for biped in bipeds:
-        lighter = GaitProblem(biped, options)
+    for fraction, lighter_biped in zip(EXTRA_MASS_STEPS, bipeds, strict=True):
+        lighter = GaitProblem(lighter_biped, options)
         start = lighter.initial_guess() if x is None else x  # given: no continuation of its own
-        solution = solve_problem(lighter, start, max(maxiter - iterations, 1))
+        solution = solve_problem(lighter, start, maxiter - iterations)
         iterations += solution.info.iterations
         seconds += solution.info.seconds
-        x = solution.x
+        x, done = solution.x, [*done, fraction]
         if iterations >= maxiter:
             break
-    assert solution is not None and x is not None
-    steps = " then ".join(f"{f:g}" for f in EXTRA_MASS_STEPS)
+    assert solution is not None and x is not None  # EXTRA_MASS_STEPS is not empty
+    steps = " then ".join(f"{f:g}" for f in done)
     info = replace(solution.info, iterations=iterations, seconds=seconds)
-    what = f"the model with its extra masses times {steps}"
-    return what, replace(solution, info=info), x, True
+    return f"the model with its extra masses times {steps}", replace(solution, info=info), x
 
 
 def _refined(coarse: Solution, fine: GaitProblem) -> np.ndarray:

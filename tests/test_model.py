@@ -133,3 +133,25 @@ def test_extra_masses_are_scaled_alone(biped: Biped) -> None:
     # RNEA is linear in the masses: the torque of 1/4 of the hip mass, by interpolation.
     tau = [pin.rnea(b.model, b.data, q, v, a).copy() for b in (biped, lighter, heavy)]
     assert np.allclose(tau[1], 0.75 * tau[0] + 0.25 * tau[2], atol=1e-12)
+
+
+def test_scaled_inertials_scale_mass_and_inertia_of_the_named_links_alone() -> None:
+    from lxml import etree
+
+    from pinbiped.model_class import scaled_inertials
+    from pinbiped.urdf import PRESETS, biped_urdf
+
+    xml = biped_urdf(PRESETS["table1"])  # every link with a mass, an inertia and an origin
+    out = etree.fromstring(scaled_inertials(xml, {"stance_thigh"}, 0.25).encode())
+    before = etree.fromstring(xml.encode())
+    for link_before, link in zip(before.findall("link"), out.findall("link"), strict=True):
+        factor = 0.25 if link.get("name") == "stance_thigh" else 1.0
+        for tag in ("mass", "inertia"):
+            old, new = link_before.find(f"inertial/{tag}"), link.find(f"inertial/{tag}")
+            if old is None:
+                continue
+            for key, value in old.attrib.items():
+                assert float(new.get(key)) == pytest.approx(factor * float(value), abs=1e-15)
+        origin = link_before.find("inertial/origin")
+        if origin is not None:  # the centre of mass stays where it was
+            assert link.find("inertial/origin").attrib == origin.attrib

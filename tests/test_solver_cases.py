@@ -26,6 +26,13 @@ CASES = {
 
 
 @pytest.fixture(scope="module")
+def hip5_biped() -> Biped:
+    from pinbiped.urdf import PRESETS, biped_urdf
+
+    return Biped(biped_urdf(replace(PRESETS["table1"], name="hip5", hip_mass=5.0)), "hip5")
+
+
+@pytest.fixture(scope="module")
 def human_biped() -> Biped:
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
@@ -172,9 +179,23 @@ def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     assert default.info.success and guess.info.success
     assert abs(default.J - 1218.925003) <= 1e-9 * 1218.925003
     assert guess.J > 1.04 * default.J
-    assert "extra masses times 0.5 then 0.75" in default.info.message
-    assert "and from the initial guess" in default.info.message
-    assert default.info.iterations > guess.info.iterations  # the guess's solve is counted
+    message = default.info.message
+    assert "solved from the initial guess" in message
+    assert "from the optimum of the model with its extra masses times 0.5 then 0.75" in message
+    counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
+    assert len(counts) == 3 and counts[0] == guess.info.iterations  # the guess's solve, counted
+    assert sum(counts) == default.info.iterations
+
+
+def test_a_small_budget_ends_where_the_guess_alone_would(hip5_biped: Biped) -> None:
+    """The solve from the initial guess comes first: a budget the continuation does not fit
+    in still returns the guess's optimum, converged, not a lighter model's point."""
+    problem = GaitProblem(hip5_biped, GaitOptions())
+    guess = solve_problem(problem, problem.initial_guess())
+    small = solve_problem(problem, maxiter=guess.info.iterations + 10)
+    assert small.info.success and small.info.iterations == guess.info.iterations + 10
+    assert small.J == guess.J and "the budget ran out in the solve of" in small.info.message
+    assert small.info.constraint_violation <= solver.CONSTRAINT_TOL
 
 
 def test_the_continuation_of_a_clearance_over_the_whole_swing_stays_in_budget() -> None:
