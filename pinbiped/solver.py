@@ -438,7 +438,12 @@ def _polished(
         if right and _accepted(run):
             run.active = active
             return run, iterations
-        if right and run.status in _OWN_STOPS and stalled is not None and not _lower(run, stalled):
+        if (
+            right
+            and run.status in _OWN_STOPS
+            and stalled is not None
+            and not improves(True, run.fun, True, stalled)
+        ):
             # trust-constr's own stop (xtol, gtol) twice, the second no lower: from here each run
             # repeats the last (the lumped human stopped 7 times at one point, 14 iterations
             # each, its optimality 1.7e-5 against a tolerance of 1.1e-5).
@@ -447,11 +452,6 @@ def _polished(
             stalled = run.fun if run.status in _OWN_STOPS else None
             scaled = _Scaled(nlp, cons, run.x, 1e-8)  # the right set, not finished: go on
     return None, iterations
-
-
-def _lower(run: Any, j: float) -> bool:
-    """Whether a run ended lower than ``j`` by more than ``IMPROVEMENT`` relative."""
-    return bool(run.fun < j - IMPROVEMENT * abs(j))
 
 
 def _attempt(
@@ -630,14 +630,7 @@ def _solve_fixed(
         if improves(*_kept(fallback), *_kept(first)):
             best = fallback
             note += " (kept, the lower)"
-    counts = ", ".join(str(s.info.iterations) for s in solved)
-    info = replace(
-        best.info,
-        message=f"{best.info.message}{note}; iterations of the start's solve, then: {counts}",
-        iterations=sum(s.info.iterations for s in solved),
-        seconds=sum(s.info.seconds for s in solved),
-    )
-    return Solution(best.problem, best.x, info)
+    return _combined(best, solved, f"{note}; iterations of the start's solve, then")
 
 
 def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
@@ -664,13 +657,17 @@ def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) 
         note += ")"
     else:
         note += f"; the budget ran out in the solve of {what}"
+    counts = "iterations from the guess, of the continuation, then from its optimum"
+    return _combined(best, solved, f"{note}; {counts}")
+
+
+def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
+    """``best`` of several solves, with their iterations and seconds summed, and ``note``
+    then each solve's iteration count appended to its message."""
     counts = ", ".join(str(s.info.iterations) for s in solved)
     info = replace(
         best.info,
-        message=(
-            f"{best.info.message}{note}; iterations from the guess, of the continuation, "
-            f"then from its optimum: {counts}"
-        ),
+        message=f"{best.info.message}{note}: {counts}",
         iterations=sum(s.info.iterations for s in solved),
         seconds=sum(s.info.seconds for s in solved),
     )
