@@ -1,15 +1,19 @@
-"""Does the default solve reach the lowest J a multi-start finds? On multi-modal cases.
+"""Does the default solve reach the lowest objective a multi-start finds? Multi-modal cases.
 
     python benchmarks/bench_starts.py [--restarts K] [--workers N] [--only SUBSTRING]
 
 For each case (the lumped human at several periods and step lengths, a 5 kg hip mass, the
-lumped Bolt, the uniform rods and Table 1 at long periods), in a fresh worker process: the
+lumped Bolt, the uniform rods and Table 1 at long periods; and cases of
+benchmarks/bench_options.py where ``--restarts 4`` once found a lower optimum than the
+default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work), in a fresh
+worker process: the
 default solve (the CLI's: default start, default iteration limit), the solve from the
 initial guess alone
 (``solve_problem(problem, problem.initial_guess())``), and ``solve_best`` with K seeded
 random restarts besides the default start (the lowest J of them all is the lowest known).
-Prints one row per case (J and iterations of each) and how many cases each reaches the
-lowest known J on (within 1e-7 relative); exits 1 if the default misses one.
+Prints one row per case (the minimised objective, J for the torque, and iterations of each)
+and how many cases each reaches the lowest known on (within 1e-7 relative); exits 1 if the
+default misses one.
 """
 
 from __future__ import annotations
@@ -38,6 +42,18 @@ CASES: dict[str, tuple[str, dict[str, float]]] = {
     },
     **{f"rod T {t:g}": ("rod", {"period": t, "step_length": 0.35}) for t in (1.0, 1.15, 1.3)},
     "table1 T 1.3": ("table1", {"period": 1.3, "step_length": 0.35}),
+    "bolt_lump T 0.8": ("bolt_lump", {"period": 0.8, "step_length": 0.156}),
+    **{
+        f"{model} weights 0 1 1 1": (model, {**fields, "weights": (0.0, 1.0, 1.0, 1.0)})
+        for model, fields in (
+            ("rod", {"period": 0.6, "step_length": 0.35}),
+            ("hip5", {"period": 0.6, "step_length": 0.35}),
+            ("human_lump", {"period": 0.6, "step_length": 0.6}),
+            ("bolt_lump", {"period": 0.4, "step_length": 0.156}),
+        )
+    },
+    "table1 work": ("table1", {"period": 0.6, "step_length": 0.35, "objective": "work"}),
+    "human_lump work": ("human_lump", {"period": 0.6, "step_length": 0.6, "objective": "work"}),
 }
 SAME = 1e-7  # relative: the same optimum
 
@@ -61,13 +77,14 @@ def run(job: tuple[str, int]) -> dict[str, Any]:
         urdf.write_text(biped.urdf_xml)
         best, _ = solve_best(problem, str(urdf), restarts)
     solved = [s for s in (default, guess, best) if s.info.success]
-    lowest = min(s.J for s in solved) if solved else float("nan")
+    lowest = min(s.objective for s in solved) if solved else float("nan")
     return {
         "case": name,
         "lowest": lowest,
-        "default": (default.J, default.info.iterations, default.info.success),
-        "guess": (guess.J, guess.info.iterations, guess.info.success),
-        "restarts": (best.J, best.info.iterations, best.info.success),
+        **{
+            key: (s.objective, s.info.iterations, s.info.success)
+            for key, s in (("default", default), ("guess", guess), ("restarts", best))
+        },
     }
 
 
@@ -83,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     todo = [(name, args.restarts) for name in CASES if args.only in name]
     print(f"# {cpu()}, {multiprocessing.cpu_count()} cores, {len(todo)} cases")
-    print(f"| case | lowest J | default J (its) | guess J (its) | --restarts {args.restarts} J |")
+    print(f"| case | lowest | default (its) | guess (its) | --restarts {args.restarts} |")
     print("|---|---|---|---|---|")
     rows = []
     with multiprocessing.get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
@@ -102,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     counts = {k: sum(_reaches(r[k], r["lowest"]) for r in rows) for k in ("default", "guess")}
     its = {k: sum(r[k][1] for r in rows) for k in ("default", "guess")}
     print(
-        f"\nlowest J reached: default {counts['default']} of {len(rows)} ({its['default']} "
+        f"\nlowest objective reached: default {counts['default']} of {len(rows)} ({its['default']} "
         f"iterations in all), initial guess alone {counts['guess']} ({its['guess']})"
     )
     return 0 if counts["default"] == len(rows) else 1

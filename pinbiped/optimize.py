@@ -33,7 +33,7 @@ from .gait import Gait
 from .limits import actuator_limits
 from .model import Biped
 from .paths import shipped_urdf
-from .problem import OBJECTIVES, GaitOptions, GaitProblem
+from .problem import OBJECTIVE_NAMES, OBJECTIVES, GaitOptions, GaitProblem
 from .robots import ROBOTS, TRUNK_OPTIONS
 from .solver import MAX_ITERATIONS, solve_best, solve_problem
 from .sweep import SweepLostError, parse_locks, parse_periods, run_sweep, write_sweep
@@ -162,7 +162,8 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         choices=OBJECTIVES,
         default="torque",
         help="torque: J of Eq. (7) (default); work: mechanical work of the joints; "
-        "cot: cost of transport (work / (m g step)); work and cot start from the torque optimum",
+        "cot: cost of transport (work / (m g step)); work and cot are solved from the torque "
+        "optimum and from the initial guess, the lower kept",
     )
     p.add_argument(
         "--clearance",
@@ -396,16 +397,13 @@ def _physical_lines(physical: dict) -> list[str]:
     ]
 
 
-_OBJECTIVE_NAMES = {"torque": "J", "work": "mechanical work [J]", "cot": "cost of transport"}
-
-
 def _starts_summary(starts: list[tuple[str, float, bool]], best: float, objective: str) -> str:
     """One line: the minimised objective from each start, the kept one marked."""
     parts = [
         f"{label} {value:.10g}{'' if ok else ' (not converged)'}{' *' if best == value else ''}"
         for label, value, ok in starts
     ]
-    return f"{_OBJECTIVE_NAMES[objective]} from {len(starts)} starts: " + "; ".join(parts)
+    return f"{OBJECTIVE_NAMES[objective]} from {len(starts)} starts: " + "; ".join(parts)
 
 
 def model_and_options(
@@ -590,7 +588,7 @@ def _sweep(
             minimised = (
                 ""
                 if base.objective == "torque"
-                else f"  {_OBJECTIVE_NAMES[base.objective]} = {pt.objective:.8g}"
+                else f"  {OBJECTIVE_NAMES[base.objective]} = {pt.objective:.8g}"
             )
             print(
                 f"T = {pt.options.period:.3f} s  {pt.options.lock_knee:<6}  J = {pt.J:.8f}"

@@ -51,6 +51,8 @@ MAX_SEGMENTS = 16  # Hermite subsections; the 8 that reach the passive gait to J
 MAX_RATE = 100.0  # rad/s: the largest link rate accepted in a guess or a perturbation
 #: The objectives, J of Eq. (7), the joints' work [J] and the cost of transport [-].
 OBJECTIVES = ("torque", "work", "cot")
+#: Each objective's name as printed, with its unit.
+OBJECTIVE_NAMES = {"torque": "J", "work": "mechanical work [J]", "cot": "cost of transport"}
 GRAVITY = 9.81  # m/s², for the cost of transport
 CURVATURE_LAG = 1e-3  # rad: θ(T) may move this far before ∂²R/∂θ² is recomputed
 ANGLE_STEP = 1e-7  # rad: forward-difference step of ∂τ/∂(q, q', q'') in q

@@ -35,7 +35,7 @@ from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
-from .problem import GaitOptions, GaitProblem
+from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem
 from .processes import process_pool
 from .simulate import confirm_plan
 from .work_problem import WorkProblem
@@ -111,17 +111,27 @@ RUNS: tuple[tuple[bool, float, int, tuple[float, float]], ...] = (
 WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 
 # A biped with extra masses (a hip mass, a lumped trunk: Biped.extra_links) is solved with
-# them at these fractions of their own in turn, then itself from that optimum, and from the
-# initial guess too, the lower kept. benchmarks/bench_starts.py: on 18 multi-modal cases
-# (the lumped human at 0.45-0.8 s and steps 0.5-0.7 m, a 5 kg hip mass, the lumped Bolt,
-# the rods and Table 1 at long periods) it reaches the lowest J of itself, the guess alone
-# and --restarts 4 on all 18, the guess alone on 13 (the lumped Bolt at 1 s: J 4 times
-# higher), in 5897 iterations instead of 2306. On benchmarks/bench_options.py's 152 cases:
-# J lower on 6 (-0.5 % to -75 %), higher on 1 (the lumped human's work, +1.5e-5), 36139
-# iterations instead of 21846. Of other schedules (an earlier study, not in the repo)
-# 0, 1/3, 2/3 missed 4 of 17 cases and 0.9 then 1 one; without the guess's solve, J was up
-# to 12 times higher on 3 of bench_options' cases.
-EXTRA_MASS_STEPS = (0.5, 0.75)
+# them at these fractions of their own in turn, each to CONTINUATION_BARRIER, then itself
+# from there, and from the initial guess too, the lower kept. On benchmarks/bench_starts.py's
+# first 18 cases (the lumped human at 0.45-0.8 s and steps 0.5-0.7 m, a 5 kg hip mass, the
+# lumped Bolt, the rods and Table 1 at long periods) it reaches the lowest J of itself, the
+# guess alone and --restarts 4 on all 18, the guess alone on 13, in 5340 iterations; it
+# also reaches the lowest known of the lumped Bolt at 0.8 s (3.7 times below the guess's)
+# and of hip5 with weights 0 1 1 1 (64 times below). Of the schedules tried on the 44 torque
+# cases of hip5, the lumped human and Bolt in benchmarks/bench_options.py and those 18
+# (each to CONTINUATION_BARRIER), against (0.5, 0.75) in 16375 iterations: this one was
+# lower on 2, higher on none, in 18930; (0.2, 0.4, 0.6, 0.8) lower on 2, higher on none;
+# (0.25, 0.5, 0.75) lower on 2, higher on 1; (0.1, 0.4, 0.7) lower on 2, higher on 5; (0.5)
+# higher on 4. Before the lighter models were solved only to CONTINUATION_BARRIER, an
+# earlier study (not in the repo) found 0, 1/3, 2/3 missing 4 of 17 cases and 0.9 one; and
+# without the guess's solve, J was up to 12 times higher on 3 of bench_options' cases.
+EXTRA_MASS_STEPS = (0.25, 0.5, 0.75, 0.9)
+# Each lighter model of that continuation is solved only to this barrier parameter (the
+# first interior-point run, unpolished): its point is a start, and the model itself is
+# solved from it by an interior point run anew. With the steps (0.5, 0.75), on those 44
+# and 18 cases: the same J on every one, in 17140 iterations instead of 22878 with each
+# lighter model solved to its KKT point; 1e-6 and 3e-6 reached higher J on 2-4 cases.
+CONTINUATION_BARRIER = 1e-7
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
 
@@ -322,13 +332,13 @@ def _kkt_tol(fun: float) -> float:
 class _BarrierStop:
     """trust-constr callback of an interior-point run that may hand over to a polish."""
 
-    def __init__(self, polish: bool) -> None:
-        self.polish, self.ready = polish, False
+    def __init__(self, polish: bool, barrier: float) -> None:
+        self.polish, self.barrier, self.ready = polish, barrier, False
 
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
         mu = intermediate_result.get("barrier_parameter")  # absent without inequalities
-        if self.polish and mu is not None and mu < POLISH_BARRIER:
-            self.ready = True  # trust-constr left the last subproblem with μ >= POLISH_BARRIER
+        if self.polish and mu is not None and mu < self.barrier:
+            self.ready = True  # trust-constr left the last subproblem with μ >= barrier
             return True
         return _converged(intermediate_result)
 
@@ -339,14 +349,17 @@ def _trust_constr(
     start: tuple[float, float],
     active: np.ndarray | None = None,
     polish: bool = False,
+    handover: float | None = None,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
     ``start``: the initial barrier parameter and trust radius. ``active``:
     solve with these inequalities as equalities and the others left out (a
-    polish). ``polish``: stop once the active set is clear (``res.ready``).
+    polish). ``polish``: stop once the barrier parameter is below ``handover`` (default
+    ``POLISH_BARRIER``), where the active set is clear (``res.ready``).
     """
-    test = _BarrierStop(polish) if active is None else _polish_converged
+    barrier = POLISH_BARRIER if handover is None else handover
+    test = _BarrierStop(polish, barrier) if active is None else _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
         return test(scaled.unscaled(intermediate_result))
@@ -508,13 +521,14 @@ def solve_problem(
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
     bias; if that set is not confirmed the run is repeated to the end.
-    Unless ``x0`` is given, the work objectives start from the torque
-    optimum, a free period from the optimum at its start period, more
-    subsections from the optimum on one subsection, a biped with extra masses
-    (``Biped.extra_links``: a hip mass, a lumped trunk) from a continuation
-    in them (``EXTRA_MASS_STEPS``, at the check times alone) and from the
-    initial guess, the lower kept (not with physical limits). Iterations and seconds
-    are the totals of all runs, that solve's included.
+    Unless ``x0`` is given, the work objectives start from the torque optimum (and from
+    the initial guess, the lower kept), a free period from the optimum at its start
+    period, more subsections from the optimum on one subsection, a biped with extra
+    masses (``Biped.extra_links``: a hip mass, a lumped trunk) from a continuation in
+    them (``EXTRA_MASS_STEPS``, at the check times alone, each lighter model to a barrier
+    parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
+    (not with physical limits). Iterations and seconds are the totals of all runs, that
+    solve's included.
 
     Args:
         problem: The problem; its options choose the fixed-period, free-period or work
@@ -606,7 +620,8 @@ def _solve_fixed(
     optimum of a simpler problem (:func:`_default_start`). A torque solve that ends above
     that start's J (or fails) is solved from the initial guess too, and the lower kept:
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
-    1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. One budget for them all."""
+    1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. So is every solve of the
+    work objectives. One budget for them all."""
     if x0 is None and _continuable(problem):
         return _solve_continued(problem, maxiter, warm_violation)
     start = None if x0 is not None else _default_start(problem, maxiter)
@@ -623,10 +638,16 @@ def _solve_fixed(
         note = f"; started from the optimum of {what}"
     solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
-    if torque and spent < maxiter and improves(*_kept(simpler), *_kept(first)):
+    # The work objectives always: on the 28 work and cost-of-transport cases of
+    # benchmarks/bench_options.py, from the torque optimum alone 8479 iterations, from the
+    # guess alone 3572, the guess lower on 7 (Table 1's and the lumped human's work by 1.1 %
+    # and 8.1 %, hip5's with the stance knee locked by 0.9 %) and higher on 9 (by up to 15 %:
+    # the human model's work); both, 12051, the lower of the two on all 28.
+    if spent < maxiter and (not torque or improves(*_kept(simpler), *_kept(first))):
         fallback = _solve_from(problem, None, maxiter - spent, warm_violation, spent)
         solved.append(fallback)
-        note += f", which ended at J = {first.J:.6g}, and from the initial guess"
+        name = OBJECTIVE_NAMES[problem.options.objective]
+        note += f", which ended at {name} = {first.objective:.6g}, and from the initial guess"
         if improves(*_kept(fallback), *_kept(first)):
             best = fallback
             note += " (kept, the lower)"
@@ -635,7 +656,7 @@ def _solve_fixed(
 
 def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
     """:func:`_solve_fixed` of a biped with extra masses: from the initial guess, then with
-    the budget left from the optimum of a continuation in them (:func:`_continued`), the
+    the budget left from near the optimum of a continuation in them (:func:`_continued`), the
     lower kept. The guess first: a small budget ends where the guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
     spent = guess.info.iterations
@@ -649,7 +670,7 @@ def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) 
     if spent < maxiter:
         first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
         solved.append(first)
-        note += f" and from the optimum of {what} (J = {first.J:.6g}"
+        note += f" and from near the optimum of {what} (J = {first.J:.6g}"
         note += "" if first.info.success else ", not converged"
         if improves(*_kept(first), *_kept(guess)):
             best = first
@@ -657,7 +678,7 @@ def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) 
         note += ")"
     else:
         note += f"; the budget ran out in the solve of {what}"
-    counts = "iterations from the guess, of the continuation, then from its optimum"
+    counts = "iterations from the guess, of the continuation, then from its end"
     return _combined(best, solved, f"{note}; {counts}")
 
 
@@ -892,9 +913,10 @@ def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, n
 
 
 def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
-    """The optimum with the biped's extra masses (a hip mass, a lumped trunk) at each of
-    ``EXTRA_MASS_STEPS`` of their own in turn, the first from the initial guess, in at most
-    ``maxiter`` iterations: what it is, its solves (summed), its x. None without a budget,
+    """Near the optimum with the biped's extra masses (a hip mass, a lumped trunk) at each
+    of ``EXTRA_MASS_STEPS`` of their own in turn (:func:`_approached`), the first from the
+    initial guess, in at most ``maxiter`` iterations: what it is, its runs (summed), its x.
+    None without a budget,
     or if a lighter model is not the same biped lighter (extra links that are parts of one
     leg: scaled, the legs are no mirror images, refused or made so)."""
     if maxiter < 1:
@@ -914,8 +936,8 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     options = replace(problem.options, continuous_clearance=False)
     for fraction, lighter_biped in zip(EXTRA_MASS_STEPS, bipeds, strict=True):
         lighter = GaitProblem(lighter_biped, options)
-        start = lighter.initial_guess() if x is None else x  # given: no continuation of its own
-        solution = solve_problem(lighter, start, maxiter - iterations)
+        start = lighter.initial_guess() if x is None else x
+        solution = _approached(lighter, start, maxiter - iterations)
         iterations += solution.info.iterations
         seconds += solution.info.seconds
         x, done = solution.x, [*done, fraction]
@@ -925,6 +947,32 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     steps = " then ".join(f"{f:g}" for f in done)
     info = replace(solution.info, iterations=iterations, seconds=seconds)
     return f"the model with its extra masses times {steps}", replace(solution, info=info), x
+
+
+def _approached(problem: GaitProblem, x0: np.ndarray, maxiter: int) -> Solution:
+    """A start near the problem's optimum: the first interior-point run of ``RUNS`` from
+    x0, ended once its barrier parameter is below ``CONTINUATION_BARRIER`` (or at its
+    budget), unpolished. Not a KKT point: ``info.success`` is False."""
+    _, floor, budget, begin = RUNS[0]
+    start = time.perf_counter()
+    problem.forget()  # the same solve, the same path
+    cons = Constraints(problem, x0)
+    scaled = _Scaled(problem, cons, x0, floor)
+    run = _trust_constr(
+        scaled, min(budget, maxiter), begin, polish=True, handover=CONTINUATION_BARRIER
+    )
+    reached = "fell below" if run.ready else "did not fall below"
+    info = SolverInfo(
+        method="scipy.optimize.minimize(method='trust-constr')",
+        success=False,
+        status=int(run.status),
+        message=f"a start: the barrier parameter {reached} {CONTINUATION_BARRIER:g}",
+        iterations=int(run.nit),
+        seconds=time.perf_counter() - start,
+        constraint_violation=float(run.constr_violation),
+        optimality=float(run.optimality),
+    )
+    return Solution(problem, np.asarray(run.x), info)
 
 
 def _refined(coarse: Solution, fine: GaitProblem) -> np.ndarray:

@@ -65,7 +65,11 @@ def test_work_objectives_converge_with_the_knees_free(biped: Biped, objective: s
     """At the optimum s = |p|: the minimised W is the quadrature of the work itself."""
     sol = solve(biped, objective=objective)
     assert sol.info.success and sol.info.status == 3, sol.info.message
-    assert sol.info.iterations <= 250
+    # three solves: the torque optimum (31 iterations), the work from it (49, 47 for the
+    # cost of transport) and from the initial guess (360, 354), whose is lower (by 1.1 %)
+    counts = [int(c) for c in sol.info.message.rsplit(": ", 1)[1].split(", ")]
+    assert len(counts) == 3 and sum(counts) == sol.info.iterations <= 500
+    assert "from the initial guess (kept, the lower)" in sol.info.message
     torque = solve(biped)
     assert sol.problem.objective(sol.x) < sol.problem.objective(torque.x)
 

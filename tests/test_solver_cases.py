@@ -167,7 +167,7 @@ def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
 
 def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     """The lumped human at 0.55 s: from the initial guess alone J = 1278.86; the default
-    solve, by continuation in the hip mass (0.5, then 0.75 of it), ends at the lowest J a
+    solve, by continuation in the hip mass (0.25, 0.5, 0.75, 0.9 of it), ends at the lowest J a
     multi-start finds (1218.925003, benchmarks/bench_starts.py), never above the guess's."""
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
@@ -181,10 +181,26 @@ def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     assert guess.J > 1.04 * default.J
     message = default.info.message
     assert "solved from the initial guess" in message
-    assert "from the optimum of the model with its extra masses times 0.5 then 0.75" in message
+    steps = "times 0.25 then 0.5 then 0.75 then 0.9"
+    assert f"near the optimum of the model with its extra masses {steps}" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 3 and counts[0] == guess.info.iterations  # the guess's solve, counted
     assert sum(counts) == default.info.iterations
+
+
+def test_a_lighter_model_of_the_continuation_is_solved_only_near_its_optimum(
+    hip5_biped: Biped,
+) -> None:
+    """Each lighter model is a start: its interior point stops once the barrier parameter
+    is below CONTINUATION_BARRIER, unpolished, in fewer iterations than its solve from the
+    same start, near that solve's optimum, and is not reported as converged."""
+    problem = GaitProblem(hip5_biped.with_extra_masses(0.5), GaitOptions())
+    near = solver._approached(problem, problem.initial_guess(), solver.MAX_ITERATIONS)
+    full = solve_problem(problem, problem.initial_guess())
+    assert not near.info.success and "fell below 1e-07" in near.info.message
+    assert near.info.iterations < full.info.iterations
+    assert full.info.success and abs(near.J - full.J) < 1e-2 * full.J
+    assert near.info.constraint_violation < 1e-4
 
 
 def test_a_small_budget_ends_where_the_guess_alone_would(hip5_biped: Biped) -> None:
