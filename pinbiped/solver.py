@@ -35,7 +35,7 @@ from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
-from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem
+from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem, locked_joints
 from .processes import process_pool
 from .simulate import confirm_plan
 from .work_problem import WorkProblem
@@ -622,7 +622,7 @@ def _solve_fixed(
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
     1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. So is every solve of the
     work objectives. One budget for them all."""
-    if x0 is None and _continuable(problem):
+    if x0 is None and _other_starts(problem):
         return _solve_continued(problem, maxiter, warm_violation)
     start = None if x0 is not None else _default_start(problem, maxiter)
     if start is None:
@@ -655,30 +655,33 @@ def _solve_fixed(
 
 
 def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
-    """:func:`_solve_fixed` of a biped with extra masses: from the initial guess, then with
-    the budget left from near the optimum of a continuation in them (:func:`_continued`), the
-    lower kept. The guess first: a small budget ends where the guess alone would."""
+    """:func:`_solve_fixed` of a biped with extra masses or a weight of zero: from the
+    initial guess, then with the budget left from near the optimum of each other start
+    (:func:`_continued` in the extra masses, :func:`_raised` weights), the lowest kept. The
+    guess first: a small budget ends where the guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
-    spent = guess.info.iterations
-    start = _continued(problem, maxiter - spent)
-    if start is None:
-        return guess
-    what, simpler, x = start
-    spent += simpler.info.iterations
-    solved, best = [guess, simpler], guess
+    spent, solved, best = guess.info.iterations, [guess], guess
     note = f"; solved from the initial guess (J = {guess.J:.6g})"
-    if spent < maxiter:
+    for approach in (_continued, _raised):
+        start = approach(problem, maxiter - spent)
+        if start is None:
+            continue
+        what, simpler, x = start
+        spent += simpler.info.iterations
+        solved.append(simpler)
+        if spent >= maxiter:
+            note += f"; the budget ran out in the solve of {what}"
+            break
         first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
+        spent += first.info.iterations
         solved.append(first)
         note += f" and from near the optimum of {what} (J = {first.J:.6g}"
         note += "" if first.info.success else ", not converged"
-        if improves(*_kept(first), *_kept(guess)):
+        if improves(*_kept(first), *_kept(best)):
             best = first
-            note += ", kept, the lower"
+            note += ", kept, the lowest"
         note += ")"
-    else:
-        note += f"; the budget ran out in the solve of {what}"
-    counts = "iterations from the guess, of the continuation, then from its end"
+    counts = "iterations from the guess, then of each start and from its end"
     return _combined(best, solved, f"{note}; {counts}")
 
 
@@ -695,13 +698,14 @@ def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
     return Solution(best.problem, best.x, info)
 
 
-def _continuable(problem: GaitProblem) -> bool:
-    """Whether the problem is solved by continuation in the biped's extra masses: a torque
-    objective at a fixed period on one subsection (the other default starts lead there),
-    without physical limits."""
+def _other_starts(problem: GaitProblem) -> bool:
+    """Whether the problem is solved from other starts than the initial guess too (by
+    continuation in the biped's extra masses, from raised weights, :func:`_solve_continued`):
+    a torque objective at a fixed period on one subsection (the other default starts lead
+    there), without physical limits."""
     opt = problem.options
     return bool(
-        problem.biped.extra_links
+        (problem.biped.extra_links or _free_joints(problem).any())
         and opt.objective == "torque"
         and opt.period_bounds is None
         and opt.segments == 1
@@ -919,7 +923,7 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     None without a budget,
     or if a lighter model is not the same biped lighter (extra links that are parts of one
     leg: scaled, the legs are no mirror images, refused or made so)."""
-    if maxiter < 1:
+    if maxiter < 1 or not problem.biped.extra_links:
         return None
     biped = problem.biped
     try:
@@ -947,6 +951,38 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     steps = " then ".join(f"{f:g}" for f in done)
     info = replace(solution.info, iterations=iterations, seconds=seconds)
     return f"the model with its extra masses times {steps}", replace(solution, info=info), x
+
+
+def _free_joints(problem: GaitProblem) -> np.ndarray:
+    """Which joints' torques are free: a weight of zero, their knee not locked."""
+    opt = problem.options
+    locked = np.zeros(len(opt.weights), dtype=bool)
+    locked[list(locked_joints(opt.lock_knee))] = True
+    return (np.asarray(opt.weights) == 0.0) & ~locked
+
+
+def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
+    """Near the optimum with each weight of zero (a free torque, :func:`_free_joints`)
+    raised to the mean of the others, from the initial guess (:func:`_approached`), in at
+    most ``maxiter`` iterations: what it is, its run, its x. None if no weight is zero or
+    without a budget.
+
+    On the 21 weights cases of benchmarks/bench_options.py (14 with a zero weight): J lower
+    on 4, by 23-74 % (the rods and Bolt with weights 1 1 1 0 and 0 1 1 1; none of
+    --restarts 4 found Bolt's), higher on none, in 7884 iterations instead of 4857."""
+    free = _free_joints(problem)
+    if not free.any() or maxiter < 1:
+        return None
+    opt = problem.options
+    w = np.asarray(opt.weights, dtype=float)
+    positive = opt.effective_weights[opt.effective_weights > 0.0]
+    a, b, c, d = (float(v) for v in np.where(free, positive.mean(), w))
+    raised = (a, b, c, d)
+    options = replace(opt, weights=raised, continuous_clearance=False)
+    lighter = GaitProblem(problem.biped, options)
+    solution = _approached(lighter, lighter.initial_guess(), maxiter)
+    what = f"the weights {' '.join(f'{v:g}' for v in raised)}"
+    return what, solution, solution.x
 
 
 def _approached(problem: GaitProblem, x0: np.ndarray, maxiter: int) -> Solution:

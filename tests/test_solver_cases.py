@@ -44,11 +44,16 @@ def human_biped() -> Biped:
 def test_cases_that_crawled_converge_in_few_iterations(
     request: pytest.FixtureRequest, case: tuple
 ) -> None:
+    """One solve from the initial guess (a zero weight's default solve is from raised
+    weights too: Table 1's weights 1 1 1 0 end at the same J in 245 iterations)."""
     model, options, expected, bound = case
-    sol = solve_problem(GaitProblem(request.getfixturevalue(model), GaitOptions(**options)))
+    problem = GaitProblem(request.getfixturevalue(model), GaitOptions(**options))
+    sol = solve_problem(problem, problem.initial_guess())
     assert sol.info.success and sol.info.status == 3, sol.info.message
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
+    default = solve_problem(problem)
+    assert default.info.success and default.J <= sol.J * (1 + 1e-9)
 
 
 def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
@@ -186,6 +191,29 @@ def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 3 and counts[0] == guess.info.iterations  # the guess's solve, counted
     assert sum(counts) == default.info.iterations
+
+
+def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> None:
+    """The rods with a free stance ankle torque (weights 0 1 1 1): from the initial guess
+    alone J = 0.0636; from near the optimum with that weight raised to 1 the default
+    solve ends at 0.016360, the lowest --restarts 4 finds (benchmarks/bench_starts.py)."""
+    problem = GaitProblem(rod_biped, GaitOptions(weights=(0.0, 1.0, 1.0, 1.0)))
+    default = solve_problem(problem)
+    guess = solve_problem(problem, problem.initial_guess())
+    assert default.info.success and guess.info.success
+    assert abs(default.J - 0.01635995822) <= 1e-8 and guess.J > 3.0 * default.J
+    assert "from near the optimum of the weights 1 1 1 1" in default.info.message
+    counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
+    assert len(counts) == 3 and sum(counts) == default.info.iterations
+
+
+def test_a_locked_knee_is_no_free_torque(biped: Biped) -> None:
+    """A locked knee's weight leaves J (its torque is the lock's reaction), so it is not
+    raised: the solve is from the initial guess alone."""
+    problem = GaitProblem(biped, GaitOptions(lock_knee="stance", weights=(1.0, 0.0, 1.0, 1.0)))
+    assert not solver._free_joints(problem).any()
+    sol = solve_problem(problem)
+    assert sol.info.success and "solved from the initial guess (J" not in sol.info.message
 
 
 def test_a_lighter_model_of_the_continuation_is_solved_only_near_its_optimum(
