@@ -979,8 +979,8 @@ def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarr
     a, b, c, d = (float(v) for v in np.where(free, positive.mean(), w))
     raised = (a, b, c, d)
     options = replace(opt, weights=raised, continuous_clearance=False)
-    lighter = GaitProblem(problem.biped, options)
-    solution = _approached(lighter, lighter.initial_guess(), maxiter)
+    weighted = GaitProblem(problem.biped, options)
+    solution = _approached(weighted, weighted.initial_guess(), maxiter)
     what = f"the weights {' '.join(f'{v:g}' for v in raised)}"
     return what, solution, solution.x
 
