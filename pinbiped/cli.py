@@ -146,20 +146,28 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
     handlers (:func:`take_signals`), SIGTERM raises KeyboardInterrupt as Ctrl-C does
     (:func:`interruptible`) and an interruption the command does not handle itself
     ends it with status ``interrupted`` and one line (none for status 0), not a
-    traceback. Every file is renamed into place whole, so what was written is complete.
+    traceback. So does any exception after a signal arrived: a library may turn the
+    KeyboardInterrupt into another error (NumPy's comparison of structured arrays, as in
+    ``np.unique(axis=0)``, raises a TypeError in its place). Every file is renamed into
+    place whole, so what was written is complete.
     """
 
     def wrap(main: _Main) -> _Main:
         @functools.wraps(main)
         def run(argv: Sequence[str] | None = None) -> int:
+            _received.clear()
             take_signals()
             try:
                 with interruptible():
                     return main(argv)
+            except Exception:
+                if not _received:
+                    raise
             except KeyboardInterrupt:
-                if interrupted:
-                    print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
-                return interrupted
+                pass
+            if interrupted:
+                print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
+            return interrupted
 
         return run
 
@@ -170,12 +178,12 @@ _Main = Callable[..., int]  # a command's main(argv: Sequence[str] | None = None
 
 
 def take_signals() -> None:
-    """Ctrl-C raises KeyboardInterrupt again, as usual, replacing the start-up handler of
-    ``pinbiped._startup`` (SIGTERM's is replaced by :func:`interruptible`). Main
-    thread only."""
+    """Ctrl-C raises KeyboardInterrupt again, as usual (and is recorded, see :func:`command`),
+    replacing the start-up handler of ``pinbiped._startup`` (SIGTERM's is replaced by
+    :func:`interruptible`). Main thread only."""
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGINT, _interrupt)
 
 
 def report(prog: str, exc: Exception) -> int:
@@ -184,7 +192,11 @@ def report(prog: str, exc: Exception) -> int:
     return 2
 
 
+_received: list[int] = []  # the signals that arrived since the command began
+
+
 def _interrupt(signum: int, frame: FrameType | None) -> None:
+    _received.append(signum)
     raise KeyboardInterrupt(signal.Signals(signum).name)
 
 

@@ -221,3 +221,44 @@ def test_a_signal_while_a_command_starts(
     assert proc.returncode == status, err
     assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err
     assert not (tmp_path / "o").exists()
+
+
+# A command whose interruption a library turns into another error, as NumPy's comparison of
+# structured arrays (inside np.unique(axis=0)) does when the KeyboardInterrupt arrives in it.
+_CONVERTED = """
+import os, signal, sys, time
+from pinbiped.cli import command
+@command("demo")
+def main(argv=None):
+    try:
+        if sys.argv[1] == "signal":
+            os.kill(os.getpid(), getattr(signal, sys.argv[2]))
+            time.sleep(30)
+        raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        raise TypeError("Cannot compare structured arrays") from None
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_an_interruption_a_library_turned_into_another_error_is_an_interruption(
+    sig: str,
+) -> None:
+    """After a signal, any exception ends the command as the interruption it is: status 130
+    and one line, no traceback. Without one, the same error is a traceback, as ever."""
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-c", _CONVERTED, *args],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        )
+
+    signalled = run("signal", sig)
+    assert signalled.returncode == 130, signalled.stderr
+    assert signalled.stderr.strip() == "demo: interrupted (any file written is complete)"
+    unsignalled = run("none", sig)
+    assert unsignalled.returncode == 1 and "TypeError" in unsignalled.stderr
