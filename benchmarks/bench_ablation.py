@@ -107,7 +107,9 @@ def main() -> None:
         slowest = []
         with variant():
             for _ in range(runs):
-                sols = [solve_problem(p) for p in problems]
+                # One solve from the initial guess: a run's ingredients, not the other
+                # starts of a default solve (a zero weight's raised weights).
+                sols = [solve_problem(p, p.initial_guess()) for p in problems]
                 slowest.append(max(s.info.seconds for s in sols))
         shipped = shipped or [s.J for s in sols]
         its = [s.info.iterations for s in sols]
