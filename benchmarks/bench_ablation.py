@@ -4,12 +4,12 @@ Usage: ``python benchmarks/bench_ablation.py [--hard] [--runs N]`` (``--hard``: 
 1 1 1 0, the uniform rods at T = 0.65 s and the human model at T = 0.55 s, step 0.6 m
 instead).
 
-Solves T in {0.5, 0.6, 0.7, 0.8} s x {knees free, stance knee locked} as
-shipped, then with one ingredient switched off at a time (by patching the
-solver module's settings, so this measures exactly the shipped code path
-otherwise), and prints the iterations per case, their total, the slowest
-solve's seconds (the range over N runs) and the largest change of J against
-the shipped solve.
+Solves T in {0.5, 0.6, 0.7, 0.8} s x {knees free, stance knee locked}, each from
+the initial guess (one solve, not a default solve's other starts), as shipped, then
+with one ingredient switched off at a time (by patching the solver module's
+settings, so this measures exactly the shipped code path otherwise), and prints
+the iterations per case, their total, the slowest solve's seconds (the range over
+N runs) and the largest change of J against the shipped solve.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from typing import Any
 from bench_options import _biped  # this script's folder is on sys.path
 from bench_solve import cpu
 
-CASES: dict[str, tuple[str, dict[str, float]]] = {
+CASES: dict[str, tuple[str, dict[str, Any]]] = {
     **{
         f"human_lump T {t:g}": ("human_lump", {"period": t, "step_length": 0.6})
         for t in (0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8)

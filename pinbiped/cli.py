@@ -160,14 +160,16 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
             try:
                 with interruptible():
                     return main(argv)
+            except KeyboardInterrupt:
+                if not interrupted:
+                    return interrupted
             except Exception:
                 if not _received:
                     raise
-            except KeyboardInterrupt:
-                pass
-            if interrupted:
-                print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
-            return interrupted
+                # a signal's KeyboardInterrupt another error took the place of: 130 even
+                # where an interruption is the normal end (view), as it came in the middle
+            print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
+            return interrupted or 130
 
         return run
 
@@ -187,7 +189,11 @@ def take_signals() -> None:
 
 
 def report(prog: str, exc: Exception) -> int:
-    """Print ``exc`` as one line, ``PROG: error: ...``, on stderr; return exit status 2."""
+    """Print ``exc`` as one line, ``PROG: error: ...``, on stderr; return exit status 2.
+    After a signal (see :func:`command`) the error is the interruption's: status 130."""
+    if _received:
+        print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
+        return 130
     print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
     return 2
 

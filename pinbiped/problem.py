@@ -33,6 +33,7 @@ __all__ = [
     "LOCK_MODES",
     "MAX_SLOPE",
     "OBJECTIVES",
+    "OBJECTIVE_NAMES",
     "GaitOptions",
     "GaitProblem",
     "locked_joints",

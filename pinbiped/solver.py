@@ -112,7 +112,7 @@ WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 
 # A biped with extra masses (a hip mass, a lumped trunk: Biped.extra_links) is solved with
 # them at these fractions of their own in turn, each to CONTINUATION_BARRIER, then itself
-# from there, and from the initial guess too, the lower kept. On benchmarks/bench_starts.py's
+# from there, and from the initial guess too, the lowest kept. On benchmarks/bench_starts.py's
 # first 18 cases (the lumped human at 0.45-0.8 s and steps 0.5-0.7 m, a 5 kg hip mass, the
 # lumped Bolt, the rods and Table 1 at long periods) it reaches the lowest J of itself, the
 # guess alone and --restarts 4 on all 18, the guess alone on 13, in 5340 iterations; it
@@ -123,7 +123,8 @@ WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 # lower on 2, higher on none, in 18930; (0.2, 0.4, 0.6, 0.8) lower on 2, higher on none;
 # (0.25, 0.5, 0.75) lower on 2, higher on 1; (0.1, 0.4, 0.7) lower on 2, higher on 5; (0.5)
 # higher on 4. Before the lighter models were solved only to CONTINUATION_BARRIER, an
-# earlier study (not in the repo) found 0, 1/3, 2/3 missing 4 of 17 cases and 0.9 one; and
+# earlier study (not in the repo) found 0, 1/3, 2/3 missing 4 of 17 cases and 0.9 then 1
+# one; and
 # without the guess's solve, J was up to 12 times higher on 3 of bench_options' cases.
 EXTRA_MASS_STEPS = (0.25, 0.5, 0.75, 0.9)
 # Each lighter model of that continuation is solved only to this barrier parameter (the
@@ -527,8 +528,10 @@ def solve_problem(
     masses (``Biped.extra_links``: a hip mass, a lumped trunk) from a continuation in
     them (``EXTRA_MASS_STEPS``, at the check times alone, each lighter model to a barrier
     parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
-    (not with physical limits). Iterations and seconds are the totals of all runs, that
-    solve's included.
+    (not with physical limits), and a free joint torque (a zero weight, its knee not
+    locked) from near the optimum with that weight raised and from the initial guess,
+    the lowest kept. Iterations and seconds are the totals of all runs, that solve's
+    included.
 
     Args:
         problem: The problem; its options choose the fixed-period, free-period or work
@@ -536,7 +539,8 @@ def solve_problem(
         x0: The start, in ``problem``'s decision vector (a fixed-period x for a free
             period is taken at σ = 0).
         maxiter: The iteration budget of the solve: every run and polish, the solve of
-            its default start and a fallback from the initial guess together (each round
+            its default start, its other starts and a fallback from the initial guess
+            together (each round
             of a clearance held over the whole swing, and the search for a gait within
             physical limits after a failed solve, has a budget of its own).
 
@@ -655,14 +659,18 @@ def _solve_fixed(
 
 
 def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
-    """:func:`_solve_fixed` of a biped with extra masses or a weight of zero: from the
+    """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from near the optimum of each other start
     (:func:`_continued` in the extra masses, :func:`_raised` weights), the lowest kept. The
     guess first: a small budget ends where the guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
     spent, solved, best = guess.info.iterations, [guess], guess
-    note = f"; solved from the initial guess (J = {guess.J:.6g})"
+    ends: list[tuple[str, Solution]] = []  # (the start, the solve from it)
+    out_of_budget = ""
     for approach in (_continued, _raised):
+        if spent >= maxiter:
+            out_of_budget = "; no budget was left for the other starts"
+            break
         start = approach(problem, maxiter - spent)
         if start is None:
             continue
@@ -670,19 +678,21 @@ def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) 
         spent += simpler.info.iterations
         solved.append(simpler)
         if spent >= maxiter:
-            note += f"; the budget ran out in the solve of {what}"
+            out_of_budget = f"; the budget ran out in the solve of {what}"
             break
         first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
         spent += first.info.iterations
         solved.append(first)
-        note += f" and from near the optimum of {what} (J = {first.J:.6g}"
-        note += "" if first.info.success else ", not converged"
+        ends.append((what, first))
         if improves(*_kept(first), *_kept(best)):
             best = first
-            note += ", kept, the lowest"
-        note += ")"
+    note = f"; solved from the initial guess (J = {guess.J:.6g})"
+    for what, first in ends:
+        note += f" and from near the optimum of {what} (J = {first.J:.6g}"
+        note += "" if first.info.success else ", not converged"
+        note += ", kept, the lowest)" if first is best else ")"
     counts = "iterations from the guess, then of each start and from its end"
-    return _combined(best, solved, f"{note}; {counts}")
+    return _combined(best, solved, f"{note}{out_of_budget}; {counts}")
 
 
 def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
@@ -920,9 +930,9 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     """Near the optimum with the biped's extra masses (a hip mass, a lumped trunk) at each
     of ``EXTRA_MASS_STEPS`` of their own in turn (:func:`_approached`), the first from the
     initial guess, in at most ``maxiter`` iterations: what it is, its runs (summed), its x.
-    None without a budget,
-    or if a lighter model is not the same biped lighter (extra links that are parts of one
-    leg: scaled, the legs are no mirror images, refused or made so)."""
+    None without extra masses or a budget, or if a lighter model is not the same biped
+    lighter (extra links that are parts of one leg: scaled, the legs are no mirror images,
+    refused or made so)."""
     if maxiter < 1 or not problem.biped.extra_links:
         return None
     biped = problem.biped

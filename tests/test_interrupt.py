@@ -227,16 +227,22 @@ def test_a_signal_while_a_command_starts(
 # structured arrays (inside np.unique(axis=0)) does when the KeyboardInterrupt arrives in it.
 _CONVERTED = """
 import os, signal, sys, time
-from pinbiped.cli import command
+from pinbiped.cli import command, report
+from pinbiped.errors import InputError
 @command("demo")
 def main(argv=None):
     try:
-        if sys.argv[1] == "signal":
-            os.kill(os.getpid(), getattr(signal, sys.argv[2]))
-            time.sleep(30)
-        raise KeyboardInterrupt
-    except KeyboardInterrupt:
-        raise TypeError("Cannot compare structured arrays") from None
+        try:
+            if sys.argv[1] == "signal":
+                os.kill(os.getpid(), getattr(signal, sys.argv[2]))
+                time.sleep(30)
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise TypeError("Cannot compare structured arrays") from None
+    except TypeError as exc:
+        if sys.argv[3] == "report":  # as a command reports a bad input: exit status 2
+            return report("demo", InputError(str(exc)))
+        raise
 sys.exit(main())
 """
 
@@ -257,8 +263,12 @@ def test_an_interruption_a_library_turned_into_another_error_is_an_interruption(
             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
 
-    signalled = run("signal", sig)
-    assert signalled.returncode == 130, signalled.stderr
-    assert signalled.stderr.strip() == "demo: interrupted (any file written is complete)"
-    unsignalled = run("none", sig)
+    line = "demo: interrupted (any file written is complete)"
+    for how in ("raise", "report"):  # the error escapes, or the command reports it
+        signalled = run("signal", sig, how)
+        assert signalled.returncode == 130, signalled.stderr
+        assert signalled.stderr.strip() == line
+    unsignalled = run("none", sig, "raise")
     assert unsignalled.returncode == 1 and "TypeError" in unsignalled.stderr
+    reported = run("none", sig, "report")
+    assert reported.returncode == 2 and reported.stderr.startswith("demo: error: Cannot")

@@ -45,15 +45,18 @@ def test_cases_that_crawled_converge_in_few_iterations(
     request: pytest.FixtureRequest, case: tuple
 ) -> None:
     """One solve from the initial guess (a zero weight's default solve is from raised
-    weights too: Table 1's weights 1 1 1 0 end at the same J in 245 iterations)."""
+    weights too: Table 1's weights 1 1 1 0 end at the same J, 245 iterations in all)."""
     model, options, expected, bound = case
     problem = GaitProblem(request.getfixturevalue(model), GaitOptions(**options))
     sol = solve_problem(problem, problem.initial_guess())
     assert sol.info.success and sol.info.status == 3, sol.info.message
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
-    default = solve_problem(problem)
-    assert default.info.success and default.J <= sol.J * (1 + 1e-9)
+    if solver._free_joints(problem).any():
+        default = solve_problem(problem)
+        assert "from near the optimum of the weights 1 1 1 1" in default.info.message
+        assert abs(default.J - expected) <= 1e-9 * expected
+        assert default.info.iterations <= 2 * bound
 
 
 def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
