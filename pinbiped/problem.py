@@ -219,6 +219,13 @@ class GaitOptions:
         w[list(locked_joints(self.lock_knee))] = 0.0
         return w
 
+    @property
+    def free_joints(self) -> np.ndarray:
+        """Which joints' torques are free (bool, 4): a weight of zero, the knee not locked."""
+        locked = np.zeros(len(self.weights), dtype=bool)
+        locked[list(locked_joints(self.lock_knee))] = True
+        return (np.asarray(self.weights) == 0.0) & ~locked
+
 
 def rnea_derivatives(
     biped: Biped, q: np.ndarray, v: np.ndarray, a: np.ndarray

@@ -35,7 +35,7 @@ from .free_period import FreePeriodProblem
 from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
-from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem, locked_joints
+from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem
 from .processes import process_pool
 from .simulate import confirm_plan
 from .work_problem import WorkProblem
@@ -626,8 +626,8 @@ def _solve_fixed(
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
     1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. So is every solve of the
     work objectives. One budget for them all."""
-    if x0 is None and _other_starts(problem):
-        return _solve_continued(problem, maxiter, warm_violation)
+    if x0 is None and _has_other_starts(problem):
+        return _solve_from_starts(problem, maxiter, warm_violation)
     start = None if x0 is not None else _default_start(problem, maxiter)
     if start is None:
         return _solve_from(problem, x0, maxiter, warm_violation)
@@ -658,7 +658,7 @@ def _solve_fixed(
     return _combined(best, solved, f"{note}; iterations of the start's solve, then")
 
 
-def _solve_continued(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
+def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from near the optimum of each other start
     (:func:`_continued` in the extra masses, :func:`_raised` weights), the lowest kept. The
@@ -708,14 +708,14 @@ def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
     return Solution(best.problem, best.x, info)
 
 
-def _other_starts(problem: GaitProblem) -> bool:
+def _has_other_starts(problem: GaitProblem) -> bool:
     """Whether the problem is solved from other starts than the initial guess too (by
-    continuation in the biped's extra masses, from raised weights, :func:`_solve_continued`):
+    continuation in the biped's extra masses, from raised weights, :func:`_solve_from_starts`):
     a torque objective at a fixed period on one subsection (the other default starts lead
     there), without physical limits."""
     opt = problem.options
     return bool(
-        (problem.biped.extra_links or _free_joints(problem).any())
+        (problem.biped.extra_links or problem.options.free_joints.any())
         and opt.objective == "torque"
         and opt.period_bounds is None
         and opt.segments == 1
@@ -963,16 +963,8 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     return f"the model with its extra masses times {steps}", replace(solution, info=info), x
 
 
-def _free_joints(problem: GaitProblem) -> np.ndarray:
-    """Which joints' torques are free: a weight of zero, their knee not locked."""
-    opt = problem.options
-    locked = np.zeros(len(opt.weights), dtype=bool)
-    locked[list(locked_joints(opt.lock_knee))] = True
-    return (np.asarray(opt.weights) == 0.0) & ~locked
-
-
 def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
-    """Near the optimum with each weight of zero (a free torque, :func:`_free_joints`)
+    """Near the optimum with each weight of zero (a free torque, ``GaitOptions.free_joints``)
     raised to the mean of the others, from the initial guess (:func:`_approached`), in at
     most ``maxiter`` iterations: what it is, its run, its x. None if no weight is zero or
     without a budget.
@@ -980,7 +972,7 @@ def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarr
     On the 21 weights cases of benchmarks/bench_options.py (14 with a zero weight): J lower
     on 4, by 23-74 % (the rods and Bolt with weights 1 1 1 0 and 0 1 1 1; none of
     --restarts 4 found Bolt's), higher on none, in 7884 iterations instead of 4857."""
-    free = _free_joints(problem)
+    free = problem.options.free_joints
     if not free.any() or maxiter < 1:
         return None
     opt = problem.options

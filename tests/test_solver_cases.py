@@ -52,7 +52,7 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert sol.info.success and sol.info.status == 3, sol.info.message
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
-    if solver._free_joints(problem).any():
+    if problem.options.free_joints.any():
         default = solve_problem(problem)
         assert "from near the optimum of the weights 1 1 1 1" in default.info.message
         assert abs(default.J - expected) <= 1e-9 * expected
@@ -214,7 +214,7 @@ def test_a_locked_knee_is_no_free_torque(biped: Biped) -> None:
     """A locked knee's weight leaves J (its torque is the lock's reaction), so it is not
     raised: the solve is from the initial guess alone."""
     problem = GaitProblem(biped, GaitOptions(lock_knee="stance", weights=(1.0, 0.0, 1.0, 1.0)))
-    assert not solver._free_joints(problem).any()
+    assert not problem.options.free_joints.any()
     sol = solve_problem(problem)
     assert sol.info.success and "solved from the initial guess (J" not in sol.info.message
 
