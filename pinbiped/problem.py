@@ -221,7 +221,7 @@ class GaitOptions:
 
     @property
     def free_joints(self) -> np.ndarray:
-        """Which joints' torques are free (bool, 4): a weight of zero, the knee not locked."""
+        """Whether each joint's torque is free, its weight zero and its knee not locked."""
         locked = np.zeros(len(self.weights), dtype=bool)
         locked[list(locked_joints(self.lock_knee))] = True
         return (np.asarray(self.weights) == 0.0) & ~locked
