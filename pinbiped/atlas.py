@@ -269,8 +269,10 @@ def solve_cell(
         return solve_point(urdf, options, starts, maxiter, tolerances)
     except SolverError as exc:
         problem = GaitProblem(Biped.from_urdf(urdf, tolerances), options)
+        from .solver import METHOD
+
         info = SolverInfo(
-            "scipy.optimize.minimize(method='trust-constr')",
+            METHOD,
             False,
             -1,
             f"failed: {exc}",

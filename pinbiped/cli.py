@@ -168,8 +168,7 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
                     raise
                 # a signal's KeyboardInterrupt another error took the place of: 130 even
                 # where an interruption is the normal end (view), as it came in the middle
-            print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
-            return interrupted or 130
+            return _interrupted(prog, interrupted or 130)
 
         return run
 
@@ -192,13 +191,18 @@ def report(prog: str, exc: Exception) -> int:
     """Print ``exc`` as one line, ``PROG: error: ...``, on stderr; return exit status 2.
     After a signal (see :func:`command`) the error is the interruption's: status 130."""
     if _received:
-        print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
-        return 130
+        return _interrupted(prog, 130)
     print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
     return 2
 
 
 _received: list[int] = []  # the signals that arrived since the command began
+
+
+def _interrupted(prog: str, status: int) -> int:
+    """Print that ``prog`` was interrupted, on stderr; return ``status``."""
+    print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
+    return status
 
 
 def _interrupt(signum: int, frame: FrameType | None) -> None:

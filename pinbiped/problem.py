@@ -222,9 +222,9 @@ class GaitOptions:
     @property
     def free_joints(self) -> np.ndarray:
         """Whether each joint's torque is free, its weight zero and its knee not locked."""
-        locked = np.zeros(len(self.weights), dtype=bool)
-        locked[list(locked_joints(self.lock_knee))] = True
-        return (np.asarray(self.weights) == 0.0) & ~locked
+        free = np.asarray(self.weights) == 0.0
+        free[list(locked_joints(self.lock_knee))] = False
+        return free
 
 
 def rnea_derivatives(

@@ -124,8 +124,8 @@ WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 # (0.25, 0.5, 0.75) lower on 2, higher on 1; (0.1, 0.4, 0.7) lower on 2, higher on 5; (0.5)
 # higher on 4. Before the lighter models were solved only to CONTINUATION_BARRIER, an
 # earlier study (not in the repo) found 0, 1/3, 2/3 missing 4 of 17 cases and 0.9 then 1
-# one; and
-# without the guess's solve, J was up to 12 times higher on 3 of bench_options' cases.
+# one; and without the guess's solve, J was up to 12 times higher on 3 of bench_options'
+# cases.
 EXTRA_MASS_STEPS = (0.25, 0.5, 0.75, 0.9)
 # Each lighter model of that continuation is solved only to this barrier parameter (the
 # first interior-point run, unpolished): its point is a start, and the model itself is
@@ -133,6 +133,7 @@ EXTRA_MASS_STEPS = (0.25, 0.5, 0.75, 0.9)
 # and 18 cases: the same J on every one, in 17140 iterations instead of 22878 with each
 # lighter model solved to its KKT point; 1e-6 and 3e-6 reached higher J on 2-4 cases.
 CONTINUATION_BARRIER = 1e-7
+METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
 
@@ -331,14 +332,15 @@ def _kkt_tol(fun: float) -> float:
 
 
 class _BarrierStop:
-    """trust-constr callback of an interior-point run that may hand over to a polish."""
+    """trust-constr callback of an interior-point run that may stop below a barrier
+    parameter (``barrier``; None: only at a KKT point)."""
 
-    def __init__(self, polish: bool, barrier: float) -> None:
-        self.polish, self.barrier, self.ready = polish, barrier, False
+    def __init__(self, barrier: float | None) -> None:
+        self.barrier, self.ready = barrier, False
 
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
         mu = intermediate_result.get("barrier_parameter")  # absent without inequalities
-        if self.polish and mu is not None and mu < self.barrier:
+        if self.barrier is not None and mu is not None and mu < self.barrier:
             self.ready = True  # trust-constr left the last subproblem with μ >= barrier
             return True
         return _converged(intermediate_result)
@@ -349,18 +351,16 @@ def _trust_constr(
     maxiter: int,
     start: tuple[float, float],
     active: np.ndarray | None = None,
-    polish: bool = False,
     handover: float | None = None,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
     ``start``: the initial barrier parameter and trust radius. ``active``:
     solve with these inequalities as equalities and the others left out (a
-    polish). ``polish``: stop once the barrier parameter is below ``handover`` (default
-    ``POLISH_BARRIER``), where the active set is clear (``res.ready``).
+    polish). ``handover``: stop once the barrier parameter is below it (``res.ready``;
+    ``POLISH_BARRIER``: where the active set is clear for a polish).
     """
-    barrier = POLISH_BARRIER if handover is None else handover
-    test = _BarrierStop(polish, barrier) if active is None else _polish_converged
+    test = _BarrierStop(handover) if active is None else _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
         return test(scaled.unscaled(intermediate_result))
@@ -484,7 +484,8 @@ def _attempt(
     # No polish for the work objectives: on a linear objective a polish on a set that
     # misses one row is unbounded, and the power rows are degenerate where p = 0.
     polish_ok = not isinstance(nlp, WorkProblem)
-    res = _trust_constr(scaled, min(left, budget), begin, polish=polish_ok)
+    handover = POLISH_BARRIER if polish_ok else None
+    res = _trust_constr(scaled, min(left, budget), begin, handover=handover)
     iterations = int(res.nit)
     if not res.ready:
         return res, None, iterations
@@ -540,9 +541,9 @@ def solve_problem(
             period is taken at σ = 0).
         maxiter: The iteration budget of the solve: every run and polish, the solve of
             its default start, its other starts and a fallback from the initial guess
-            together (each round
-            of a clearance held over the whole swing, and the search for a gait within
-            physical limits after a failed solve, has a budget of its own).
+            together (each round of a clearance held over the whole swing, and the search
+            for a gait within physical limits after a failed solve, has a budget of its
+            own).
 
     Returns:
         The :class:`Solution`, converged or not (``info.success``; a solve that stops at
@@ -715,7 +716,7 @@ def _has_other_starts(problem: GaitProblem) -> bool:
     there), without physical limits."""
     opt = problem.options
     return bool(
-        (problem.biped.extra_links or problem.options.free_joints.any())
+        (problem.biped.extra_links or opt.free_joints.any())
         and opt.objective == "torque"
         and opt.period_bounds is None
         and opt.segments == 1
@@ -816,7 +817,7 @@ def _solve_from(
         advice = _advice(problem.options, res, spent + iterations, spent + maxiter)
         message = f"{message}; {advice}"
     info = SolverInfo(
-        method="scipy.optimize.minimize(method='trust-constr')",
+        method=METHOD,
         success=_accepted(res),
         status=int(res.status),
         message=message,
@@ -976,9 +977,8 @@ def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarr
     if not free.any() or maxiter < 1:
         return None
     opt = problem.options
-    w = np.asarray(opt.weights, dtype=float)
     positive = opt.effective_weights[opt.effective_weights > 0.0]
-    a, b, c, d = (float(v) for v in np.where(free, positive.mean(), w))
+    a, b, c, d = np.where(free, positive.mean(), opt.weights).tolist()
     raised = (a, b, c, d)
     options = replace(opt, weights=raised, continuous_clearance=False)
     weighted = GaitProblem(problem.biped, options)
@@ -996,12 +996,10 @@ def _approached(problem: GaitProblem, x0: np.ndarray, maxiter: int) -> Solution:
     problem.forget()  # the same solve, the same path
     cons = Constraints(problem, x0)
     scaled = _Scaled(problem, cons, x0, floor)
-    run = _trust_constr(
-        scaled, min(budget, maxiter), begin, polish=True, handover=CONTINUATION_BARRIER
-    )
+    run = _trust_constr(scaled, min(budget, maxiter), begin, handover=CONTINUATION_BARRIER)
     reached = "fell below" if run.ready else "did not fall below"
     info = SolverInfo(
-        method="scipy.optimize.minimize(method='trust-constr')",
+        method=METHOD,
         success=False,
         status=int(run.status),
         message=f"a start: the barrier parameter {reached} {CONTINUATION_BARRIER:g}",
