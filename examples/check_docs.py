@@ -134,6 +134,13 @@ def work() -> dict[str, float]:
     return out
 
 
+def free_torque() -> dict[str, float]:
+    """The rods with a free stance-ankle torque: the default solve against the guess's."""
+    problem, sol = _solve(Biped.from_urdf(shipped_urdf("biped4_rod")), weights=(0, 1, 1, 1))
+    guess = solve_problem(problem, problem.initial_guess())
+    return {"zratio": guess.J / sol.J}  # type: ignore[attr-defined]
+
+
 def restarts() -> dict[str, float]:
     """Five starts (default + ``solve_best``'s 4 random ones) at T = 0.5, 0.6 s x free, stance."""
     biped = _table1()
@@ -501,6 +508,16 @@ SOURCES = (
             Quote(
                 "README.md",
                 "work {sobj:.7f} J ({sits:d}\n  iterations; J {sJ:.3f} against {s0J:.3f})",
+            ),
+        ),
+    ),
+    Source(
+        "free-torque",
+        free_torque,
+        (
+            Quote(
+                "README.md",
+                "the rods' J with weights 0 1 1 1 is {zratio:.1f} times below the guess's",
             ),
         ),
     ),
