@@ -87,17 +87,23 @@ def test_optimal_steps_on_a_known_bowl() -> None:
     np.testing.assert_allclose(best, 0.5 * v, rtol=0.03)  # bilinear interpolation: 2 %
 
 
+def _finished(out: Path) -> list[Path]:
+    """The cell files written whole: not a write's temporary (``.NAME.XXXX.json``, which
+    pathlib's glob matches too; counted, it made an interruption look as if it lost a cell)."""
+    return [p for p in (out / "cells").glob("*.json") if not p.name.startswith(".")]
+
+
 def test_resume_after_an_interruption_gives_the_same_atlas(atlas: Path, tmp_path: Path) -> None:
     out = tmp_path / "a"
     cmd = [sys.executable, "-m", "pinbiped.atlas", *GRID, "--workers", "1", "--out", str(out)]
     run = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((out / "cells").glob("*.json"))) < 3:
+    while time.monotonic() < deadline and len(_finished(out)) < 3:
         time.sleep(0.05)
     os.kill(run.pid, signal.SIGINT)
     _, err = run.communicate(timeout=60)
     assert run.returncode == 130, err
-    kept = len(list((out / "cells").glob("*.json")))
+    kept = len(_finished(out))
     assert 3 <= kept < 9
     assert not (out / "atlas.json").exists()
     done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
