@@ -18,7 +18,7 @@ from concurrent.futures import BrokenExecutor, CancelledError, Executor
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -224,10 +224,20 @@ def _map(
             progress.tick(point.name)
     except _LOST as exc:
         for k, fut in enumerate(futures):
-            if done[k] is None and fut.done() and not fut.cancelled() and not fut.exception():
-                done[k] = fut.result()
+            if done[k] is None:
+                done[k] = _salvaged(fut)
         raise _LostError(done, _lost_reason(exc)) from None
     return [pt for pt in done if pt is not None]
+
+
+def _salvaged(fut: Any) -> SweepPoint | None:
+    """A lost executor's finished job's result, or None. A Dask client cancels its futures
+    as it notices the lost scheduler, so a future found finished may be cancelled by the
+    time its result is fetched."""
+    with suppress(*_LOST):
+        if fut.done() and not fut.cancelled() and fut.exception() is None:
+            return cast(SweepPoint, fut.result())
+    return None
 
 
 def _lost_reason(exc: BaseException) -> str:

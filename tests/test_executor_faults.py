@@ -12,6 +12,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -134,6 +135,53 @@ def _still_alive(pids: list[int], wait: float = 10.0) -> list[int]:
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.05)
     return [p for p in pids if _alive(p)]
+
+
+class _Future:
+    """A stand-in future: its result, or what fetching it raises."""
+
+    def __init__(self, result: object = None, raises: BaseException | None = None) -> None:
+        self._result, self._raises = result, raises
+
+    def done(self) -> bool:
+        return True
+
+    def cancelled(self) -> bool:
+        return False
+
+    def exception(self) -> BaseException | None:
+        return None
+
+    def result(self) -> object:
+        if self._raises is not None:
+            raise self._raises
+        return self._result
+
+
+def test_a_future_cancelled_while_the_lost_sweep_salvages_is_not_kept() -> None:
+    """The race a fresh-clone CI hit: a Dask client cancels its futures as it notices the
+    lost scheduler, so a future found finished (and not cancelled) may raise a cancellation
+    when its result is fetched. The point is not kept; the sweep is still lost, in one line."""
+    from concurrent.futures import CancelledError
+
+    point = SimpleNamespace(name="a point")
+    futures = iter(
+        [
+            _Future(point),
+            _Future(raises=OSError("Stream is closed")),  # the lost connection
+            _Future(raises=CancelledError("scheduler-connection-lost")),  # the race
+            _Future(point),
+        ]
+    )
+
+    class Executor:
+        def submit(self, fn: object, *job: object) -> _Future:
+            return next(futures)
+
+    with pytest.raises(pinbiped.sweep._LostError) as lost:
+        pinbiped.sweep._map(Executor(), print, [()] * 4, pinbiped.sweep._Progress(quiet=True))
+    assert lost.value.done == [point, None, None, point]
+    assert lost.value.reason == "the executor failed mid-sweep (OSError: Stream is closed)"
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
