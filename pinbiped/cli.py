@@ -215,8 +215,12 @@ def interruptible() -> Iterator[None]:
     """Within the block, SIGTERM raises KeyboardInterrupt like Ctrl-C does.
 
     So a terminated run unwinds (temporary files removed, nothing renamed
-    into place) instead of dying where it stands.
+    into place) instead of dying where it stands. Main thread only (Python's signal
+    handlers are the main thread's): elsewhere the block runs as it is.
     """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         yield

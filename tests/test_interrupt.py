@@ -272,3 +272,20 @@ def test_an_interruption_a_library_turned_into_another_error_is_an_interruption(
     assert unsignalled.returncode == 1 and "TypeError" in unsignalled.stderr
     reported = run("none", sig, "report")
     assert reported.returncode == 2 and reported.stderr.startswith("demo: error: Cannot")
+
+
+def test_a_command_runs_from_a_thread(tmp_path: Path) -> None:
+    """Signal handlers are the main thread's: a script that calls a command's main from a
+    worker thread gets the run (and the main thread's handlers untouched), not a ValueError."""
+    import threading
+
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    status: list[int] = []
+    thread = threading.Thread(
+        target=lambda: status.append(main(["--out", str(tmp_path / "o"), "--quiet"]))
+    )
+    thread.start()
+    thread.join()
+    assert status == [0]
+    assert Gait.read(tmp_path / "o" / "gait.json").J > 0
+    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
