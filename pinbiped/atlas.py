@@ -90,7 +90,7 @@ def _space_rescaled(knots: np.ndarray, old_step: float, new_step: float, leg: fl
 def _key(options: GaitOptions) -> dict[str, Any]:
     """What makes two cells part of the same atlas: every problem option but the grid's."""
     d = _problem_dict(options)
-    for k in ("period", "step_length", "extra_check_times"):
+    for k in ("period", "step_length", "extra_check_times", "ground_rows"):
         d.pop(k)
     return d
 
@@ -105,6 +105,7 @@ def _write_cell(folder: Path, point: SweepPoint) -> None:
             "period": opt.period,
             "step_length": opt.step_length,
             "extra_check_times": list(opt.extra_times),
+            "ground_rows": opt.ground_rows,
             "J": _number(point.J),
             "objective": _number(point.objective),
             "start": point.start,
@@ -135,6 +136,7 @@ def _read_cell(path: Path, base: GaitOptions, segments: int) -> SweepPoint:
             period=float(doc["period"]),
             step_length=float(doc["step_length"]),
             extra_times=tuple(float(v) for v in doc["extra_check_times"]),
+            ground_rows=bool(doc.get("ground_rows", False)),
         )
         knots = np.array(doc["knots"], dtype=float)
         if knots.shape != (segments + 1, 4, 4) or not np.all(np.isfinite(knots)):

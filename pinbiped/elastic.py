@@ -28,7 +28,7 @@ class ElasticProblem(AppendedVariable):
     def __init__(self, problem: GaitProblem, x0: np.ndarray) -> None:
         self.base, self.options, self.x0 = problem, problem.options, np.asarray(x0, dtype=float)
         self.n_x = problem.n_x + 1
-        self.n_toe = len(problem.t_clear) if problem.options.clearance else 0
+        self.n_heights = problem.n_heights  # the height rows, not relaxed
         h = problem.gauss_newton_hessian(self.x0)
         self.metric = h / max(float(np.abs(h).max()), np.finfo(float).tiny)
 
@@ -63,13 +63,13 @@ class ElasticProblem(AppendedVariable):
     def inequality(self, y: np.ndarray) -> np.ndarray:
         """The toe clearance, then the physical rows plus r."""
         g = self.base.inequality(y[:-1])
-        g[self.n_toe :] += y[-1]
+        g[self.n_heights :] += y[-1]
         return g
 
     def inequality_jacobian(self, y: np.ndarray) -> np.ndarray:
         """The base rows' ∂g/∂x, and ∂/∂r = 1 on the relaxed (physical) rows."""
         jac = self._pad(self.base.inequality_jacobian(y[:-1]))
-        jac[self.n_toe :, -1] = 1.0
+        jac[self.n_heights :, -1] = 1.0
         return jac
 
     def inequality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -135,10 +135,9 @@ class FreePeriodProblem(AppendedVariable):
     # -- constraints: those of the base problem, independent of T; the physical rows at T
 
     def inequality(self, y: np.ndarray) -> np.ndarray:
-        """Toe clearance [m] (if on; independent of T), then the physical rows at T."""
+        """The height rows [m] (independent of T), then the physical rows at T."""
         x, base = y[:-1], self.base
-        toe = base.clearance(x) if self.options.clearance else np.zeros(0)
-        return np.concatenate([toe, base.physical.values(x, self.T0 / self.period(y))])
+        return np.concatenate([base.heights(x), base.physical.values(x, self.T0 / self.period(y))])
 
     def _physical_jacobian(self, y: np.ndarray) -> np.ndarray:
         d_x, d_sigma = self.base.physical.jacobian(y[:-1], self.T0 / self.period(y))
@@ -146,21 +145,20 @@ class FreePeriodProblem(AppendedVariable):
 
     def inequality_jacobian(self, y: np.ndarray) -> np.ndarray:
         """∂g/∂y: the base rows' ∂g/∂x and their ∂/∂σ column, σ = ln(T / T0)."""
-        rows = [self._physical_jacobian(y)]
-        if self.options.clearance:
-            rows.insert(0, self._pad(self.base.clearance_jacobian(y[:-1])))
-        return np.vstack(rows)
+        return np.vstack(
+            [self._pad(self.base.heights_jacobian(y[:-1])), self._physical_jacobian(y)]
+        )
 
     def inequality_hessian(self, y: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The x-x block exact as :meth:`~pinbiped.problem.GaitProblem.inequality_hessian`
         at T; the σ row and column by central differences of the exact Jacobian (step
         ``SIGMA_STEP``)."""
         base, x = self.base, y[:-1]
-        n_toe = len(base.t_clear) if self.options.clearance else 0
-        w = v[n_toe:]
+        n_heights = base.n_heights
+        w = v[n_heights:]
         h = self._pad2(base.physical.hessian(x, w, self.T0 / self.period(y)))
-        if n_toe:
-            h += self._pad2(base.clearance_hessian(x, v[:n_toe]))
+        if n_heights:
+            h += self._pad2(base.heights_hessian(x, v[:n_heights]))
         if base.physical.n_rows:
             step = np.zeros(self.n_x)
             step[-1] = SIGMA_STEP

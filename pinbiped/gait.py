@@ -236,6 +236,7 @@ class Gait:
             extra_times=tuple(float(v) for v in p.get("extra_check_times", [])),
             continuous_clearance=bool(p.get("clearance_continuous", False)),
             knee_range=bool(p.get("knee_range", False)),
+            ground_rows=bool(p.get("ground_rows", False)),
             limits=None if p.get("limits") is None else ActuatorLimits.from_dict(p["limits"]),
             friction=None if p.get("friction") is None else float(p["friction"]),
             min_normal_force=float(p.get("min_normal_force", 0.0)),
@@ -350,7 +351,7 @@ def _from_document(cls: type[Gait], doc: dict[str, Any]) -> Gait:
         raise _MalformedError(
             f"problem.clearance must be true or false, got {problem['clearance']!r}"
         )
-    for key in ("clearance_continuous", "knee_range"):
+    for key in ("clearance_continuous", "knee_range", "ground_rows"):
         if not isinstance(problem.get(key, False), bool):
             raise _MalformedError(f"problem.{key} must be true or false, got {problem[key]!r}")
     times = problem.get("extra_check_times", [])
@@ -453,6 +454,7 @@ def _problem_dict(opt: GaitOptions) -> dict[str, Any]:
         "clearance_continuous": opt.continuous_clearance,
         "extra_check_times": list(opt.extra_times),
         "knee_range": opt.knee_range,
+        "ground_rows": opt.ground_rows,
         "limits": None if opt.limits is None else opt.limits.as_dict(),
         "friction": opt.friction,
         "min_normal_force": opt.min_normal_force,

@@ -11,7 +11,9 @@ C = Z x + z0: the foot exchange of the angles (Eq. 4) and, with locked knees,
 * equalities: the swing toe lands at the step length along the ground, and
   the cyclic rate condition θ'(0) = impact(θ(T), θ'(T)) (Eq. 5-6);
 * inequalities: toe clearance above the ground at interior check times
-  (nonlinear; optional), knee flexion at every check time (linear).
+  (nonlinear; optional), the stance knee, the hip and the swing knee above the
+  ground there (nonlinear; added where they bind, ``GaitOptions.ground_rows``),
+  knee flexion at every check time (linear).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ OBJECTIVE_NAMES = {"torque": "J", "work": "mechanical work [J]", "cot": "cost of
 GRAVITY = 9.81  # m/s², for the cost of transport
 CURVATURE_LAG = 1e-3  # rad: θ(T) may move this far before ∂²R/∂θ² is recomputed
 ANGLE_STEP = 1e-7  # rad: forward-difference step of ∂τ/∂(q, q', q'') in q
+GROUND_POINTS = {1: "stance knee", 2: "hip", 3: "swing knee"}  # links from the stance foot
 _LOCKED_PAIRS = {"none": (), "stance": ((0, 1),), "both": ((0, 1), (2, 3))}  # θ_b ≡ θ_a
 
 
@@ -108,6 +111,12 @@ class GaitOptions:
             check times, the impact's impulse in it, the old stance foot lifting off.
         min_normal_force: F_min [N], the least normal force on the stance foot
             (with ``friction``).
+        ground_rows: The stance knee, the hip and (with ``clearance``) the swing knee
+            also kept above the ground at the interior check times, as rows like the
+            toe's. :func:`~pinbiped.solver.solve_problem` sets it when a solve without
+            them ends with one of those points below the ground, so every gait it returns
+            holds them; the rows are left out until then, as they bind only where a zero
+            weight lets the biped crouch through the ground.
 
     Raises:
         InputError: a value out of its range (each names the field and the range).
@@ -138,6 +147,7 @@ class GaitOptions:
     limits: ActuatorLimits | None = None
     friction: float | None = None
     min_normal_force: float = 0.0
+    ground_rows: bool = False
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.period) and self.period > 0):
@@ -597,6 +607,70 @@ class GaitProblem:
         d_height = r[:, :, 1] * self.normal[0] - r[:, :, 0] * self.normal[1]  # (n, 4)
         return np.einsum("ni,nix->nx", d_height, g)
 
+    @property
+    def ground_points(self) -> tuple[int, ...]:
+        """The points the ground rows keep above the ground, as counts of links from the
+        stance foot: 1 the stance knee, 2 the hip, 3 the swing knee (with ``clearance``)."""
+        return (1, 2, 3) if self.options.clearance else (1, 2)
+
+    def ground(self, x: np.ndarray) -> np.ndarray:
+        """Heights above the ground of :attr:`ground_points` at the interior check times,
+        point by point [m] (rows of the problem with ``ground_rows``)."""
+        r, _ = self._clearance_links(x)
+        heights = np.cumsum(r @ self.normal, axis=1)  # (n, 4): after 1, 2, 3, 4 links
+        return np.asarray(heights[:, [k - 1 for k in self.ground_points]].T.ravel())
+
+    def ground_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`ground`: the point after k links moves with θ_i, i < k, as
+        the toe does (:meth:`clearance_jacobian`)."""
+        r, g = self._clearance_links(x)
+        d_height = r[:, :, 1] * self.normal[0] - r[:, :, 0] * self.normal[1]  # (n, 4)
+        points = np.cumsum(d_height[:, :, None] * g, axis=1)  # (n, 4, n_x)
+        rows = points[:, [k - 1 for k in self.ground_points]]
+        return np.asarray(np.swapaxes(rows, 0, 1).reshape(-1, self.n_x))
+
+    def ground_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ v ∇² of :meth:`ground`, exact: as :meth:`clearance_hessian`, link i weighted
+        by the multipliers of the points beyond it."""
+        r, g = self._clearance_links(x)
+        per_point = np.zeros((len(r), N_LINKS))  # v of the point after k links, column k - 1
+        per_point[:, [k - 1 for k in self.ground_points]] = v.reshape(-1, len(r)).T
+        beyond = np.cumsum(per_point[:, ::-1], axis=1)[:, ::-1]  # Σ over the points k > i
+        curv = -beyond * (r @ self.normal)
+        return np.asarray(np.einsum("ni,nix,niy->xy", curv, g, g))
+
+    def lowest_ground_point(self, x: np.ndarray) -> tuple[str, float]:
+        """The lowest of :attr:`ground_points` at the interior check times: its name and
+        height above the ground [m]."""
+        heights = self.ground(x).reshape(len(self.ground_points), -1).min(axis=1)
+        k = int(np.argmin(heights))
+        return GROUND_POINTS[self.ground_points[k]], float(heights[k])
+
+    @property
+    def n_heights(self) -> int:
+        """The height rows that open :meth:`inequality`: the toe's, then the ground rows."""
+        points = int(self.options.clearance) + self.options.ground_rows * len(self.ground_points)
+        return points * len(self.t_clear)
+
+    def heights(self, x: np.ndarray) -> np.ndarray:
+        """The height rows [m]: toe clearance (if on), then :meth:`ground` (if
+        ``ground_rows``)."""
+        rows = [self.clearance(x)] if self.options.clearance else []
+        rows += [self.ground(x)] if self.options.ground_rows else []
+        return np.concatenate(rows) if rows else np.zeros(0)
+
+    def heights_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`heights`, (n_heights, n_x)."""
+        rows = [self.clearance_jacobian(x)] if self.options.clearance else []
+        rows += [self.ground_jacobian(x)] if self.options.ground_rows else []
+        return np.vstack(rows) if rows else np.zeros((0, self.n_x))
+
+    def heights_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Σ v ∇² of :meth:`heights`."""
+        n_toe = len(self.t_clear) if self.options.clearance else 0
+        h = self.clearance_hessian(x, v[:n_toe]) if n_toe else np.zeros((self.n_x, self.n_x))
+        return h + self.ground_hessian(x, v[n_toe:]) if self.options.ground_rows else h
+
     def _point_hessians(self, q: np.ndarray) -> np.ndarray:
         """Second derivatives of the toe (x, z) w.r.t. the absolute angles (2 x 4, diagonal).
 
@@ -633,23 +707,19 @@ class GaitProblem:
         return np.asarray(np.einsum("ni,nix,niy->xy", curv, g, g))
 
     def inequality(self, x: np.ndarray) -> np.ndarray:
-        """Every nonlinear g(x) >= 0: toe clearance [m] (if on), then
+        """Every nonlinear g(x) >= 0: the height rows [m] (:meth:`heights`), then
         :class:`pinbiped.physical.PhysicalRows`."""
-        toe = self.clearance(x) if self.options.clearance else np.zeros(0)
-        return np.concatenate([toe, self.physical.values(x)])
+        return np.concatenate([self.heights(x), self.physical.values(x)])
 
     def inequality_jacobian(self, x: np.ndarray) -> np.ndarray:
-        """∂g/∂x of :meth:`inequality`, (rows, n) [m per unit of x for the toe rows]."""
-        rows = [self.physical.jacobian(x)[0]]
-        if self.options.clearance:
-            rows.insert(0, self.clearance_jacobian(x))
-        return np.vstack(rows)
+        """∂g/∂x of :meth:`inequality`, (rows, n) [m per unit of x for the height rows]."""
+        return np.vstack([self.heights_jacobian(x), self.physical.jacobian(x)[0]])
 
     def inequality_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Σ v ∇² of :meth:`inequality`."""
-        n_toe = len(self.t_clear) if self.options.clearance else 0
-        h = self.physical.hessian(x, v[n_toe:])
-        return h + self.clearance_hessian(x, v[:n_toe]) if n_toe else h
+        n = self.n_heights
+        h = self.physical.hessian(x, v[n:])
+        return h + self.heights_hessian(x, v[:n]) if n else h
 
     def knee_flexion(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) with A x <= b: θ2 - θ1 <= 0 and θ3 - θ4 <= 0 at the check times."""

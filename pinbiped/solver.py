@@ -117,8 +117,9 @@ WORK_RUNS = ((True, 1e-8, 300, (1e-4, 10.0)), *RUNS[1:])
 # lumped Bolt, the rods and Table 1 at long periods) it reaches the lowest J of itself, the
 # guess alone and --restarts 4 on all 18, the guess alone on 13, in 5340 iterations; it
 # also reaches the lowest known of the lumped Bolt at 0.8 s (3.7 times below the guess's)
-# and of hip5 with weights 0 1 1 1 (64 times below). Of the schedules tried on the 44 torque
-# cases of hip5, the lumped human and Bolt in benchmarks/bench_options.py and those 18
+# and of hip5 with weights 0 1 1 1 (2.2 times below; with the ground rows, as without them
+# its optimum crouched through the ground: _solve_from). Of the schedules tried on the 44
+# torque cases of hip5, the lumped human and Bolt in benchmarks/bench_options.py and those 18
 # (each to CONTINUATION_BARRIER), against (0.5, 0.75) in 16375 iterations: this one was
 # lower on 2, higher on none, in 18930; (0.2, 0.4, 0.6, 0.8) lower on 2, higher on none;
 # (0.25, 0.5, 0.75) lower on 2, higher on 1; (0.1, 0.4, 0.7) lower on 2, higher on 5; (0.5)
@@ -744,6 +745,46 @@ def _kept(solution: Solution) -> tuple[bool, float]:
 
 
 def _solve_from(
+    problem: GaitProblem,
+    x0: np.ndarray | None,
+    maxiter: int,
+    warm_violation: float,
+    spent: int = 0,
+) -> Solution:
+    """One solve from ``x0`` (default: the initial guess), :func:`_solve_once`; if its gait
+    has the stance knee, the hip or the swing knee below the ground at a check time, the
+    solve from ``x0`` again with them held above it (``GaitOptions.ground_rows``) with the
+    budget left, both counted.
+
+    Only a zero weight has let an optimum do so (a 5 kg hip mass with a free ankle torque,
+    continued in the mass, crouched with its knee 0.41 m below the ground at J = 0.0041).
+    The rows are left out of the other solves, so their path is the same as without them.
+    """
+    solution = _solve_once(problem, x0, maxiter, warm_violation, spent)
+    if problem.options.ground_rows:
+        return solution
+    what, low = solution.problem.lowest_ground_point(solution.x)
+    if low >= -CONSTRAINT_TOL:
+        return solution
+    found = f"the solve without the ground rows ended with the {what} {-low:.3g} m below the ground"
+    used = solution.info.iterations
+    if used >= maxiter:
+        message = f"{found}, and no budget was left to solve with them; try --max-iterations"
+        info = replace(solution.info, success=False, message=f"{message} {2 * (spent + maxiter)}")
+        return Solution(solution.problem, solution.x, info)
+    grounded = GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
+    again = _solve_once(grounded, x0, maxiter - used, warm_violation, spent + used)
+    info = replace(
+        again.info,
+        message=f"{again.info.message}; solved with the ground rows, as {found} "
+        f"(in {used} iterations, counted)",
+        iterations=used + again.info.iterations,
+        seconds=solution.info.seconds + again.info.seconds,
+    )
+    return Solution(again.problem, again.x, info)
+
+
+def _solve_once(
     problem: GaitProblem,
     x0: np.ndarray | None,
     maxiter: int,

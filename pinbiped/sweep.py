@@ -121,7 +121,8 @@ def solve_point(
     for label, knots in starts:
         x0 = None if knots is None else problem.x_from_knots(knots)
         sol = solve_problem(problem, x0, maxiter=maxiter)
-        point = SweepPoint(options, sol.J, sol.objective, sol.info, problem.knots(sol.x), label)
+        solved = replace(options, ground_rows=sol.problem.options.ground_rows)
+        point = SweepPoint(solved, sol.J, sol.objective, sol.info, problem.knots(sol.x), label)
         if best is None or improves(point.success, point.objective, best.success, best.objective):
             best = point
     assert best is not None

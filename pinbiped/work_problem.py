@@ -125,9 +125,8 @@ class WorkProblem:
 
     @property
     def _n_toe(self) -> int:
-        """The base problem's nonlinear inequalities (toe clearance, physical rows)."""
-        base = self.base
-        return (len(base.t_clear) if self.options.clearance else 0) + base.physical.n_rows
+        """The base problem's nonlinear inequalities (height rows, physical rows)."""
+        return self.base.n_heights + self.base.physical.n_rows
 
     def inequality(self, y: np.ndarray) -> np.ndarray:
         """The base problem's inequalities, then (s - p) / p_ref and (s + p) / p_ref [-]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -88,6 +90,43 @@ def test_constraint_hessians(case) -> None:
     h = problem.clearance_hessian(x, w)
     ref = _fd(lambda y: problem.clearance_jacobian(y).T @ w, x)
     np.testing.assert_allclose(h, ref, atol=1e-7 * (1 + np.abs(h).max()))
+
+
+def test_ground_rows_and_their_derivatives(case) -> None:
+    """The stance knee, the hip and the swing knee heights from the link geometry; their
+    Jacobian and Hessian against differences, alone and inside the inequality rows."""
+    base, x = case
+    problem = GaitProblem(base.biped, replace(base.options, ground_rows=True))
+    # the points after 1, 2, 3 links from the stance foot, summed link by link here
+    g, o = problem._theta_map(problem.t_clear)
+    r = problem.biped.link_vectors_at(g @ x + o)
+    points = [r[:, 0], r[:, 0] + r[:, 1], r[:, 0] + r[:, 1] + r[:, 2]]
+    own = np.concatenate([p @ problem.normal for p in points[: len(problem.ground_points)]])
+    np.testing.assert_allclose(problem.ground(x), own, atol=1e-14)
+    np.testing.assert_allclose(problem.ground_jacobian(x), _fd(problem.ground, x), atol=1e-7)
+    rng = np.random.default_rng(11)
+    w = rng.normal(size=len(own))
+    h = problem.ground_hessian(x, w)
+    ref = _fd(lambda y: problem.ground_jacobian(y).T @ w, x)
+    np.testing.assert_allclose(h, ref, atol=1e-7 * (1 + np.abs(h).max()))
+    g_all = problem.inequality(x)
+    assert len(g_all) == problem.n_heights == len(base.inequality(x)) + len(own)
+    np.testing.assert_array_equal(g_all[problem.n_heights - len(own) :], problem.ground(x))
+    v = rng.normal(size=len(g_all))
+    h = problem.inequality_hessian(x, v)
+    ref = _fd(lambda y: problem.inequality_jacobian(y).T @ v, x)
+    np.testing.assert_allclose(h, ref, atol=1e-7 * (1 + np.abs(h).max()))
+
+
+def test_without_clearance_the_ground_rows_leave_the_swing_knee_out(biped: Biped) -> None:
+    """With the toe clearance off (a compass gait's swing leg may pass through the ground),
+    the rows hold the stance knee and the hip only."""
+    problem = GaitProblem(biped, GaitOptions(lock_knee="both", clearance=False, ground_rows=True))
+    x = problem.initial_guess()
+    assert problem.ground_points == (1, 2)
+    assert len(problem.inequality(x)) == problem.n_heights == 2 * len(problem.t_clear)
+    name, height = problem.lowest_ground_point(x)
+    assert name == "stance knee" and 0.0 < height < 0.9
 
 
 def test_objective_is_the_integral_of_squared_torques(case) -> None:

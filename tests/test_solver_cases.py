@@ -210,6 +210,27 @@ def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> No
     assert len(counts) == 3 and sum(counts) == default.info.iterations
 
 
+def test_no_gait_crouches_through_the_ground(hip5_biped: Biped) -> None:
+    """A 5 kg hip mass with a free ankle torque: continued in the mass, the solve without
+    the ground rows ends at J = 0.0041 with the stance knee 0.41 m below the ground all
+    step long. That solve is repeated with the rows, and the default returns a gait above
+    the ground, converged, at the lowest J --restarts 4 finds (0.118575), every solve's
+    iterations counted."""
+    problem = GaitProblem(hip5_biped, GaitOptions(weights=(0.0, 1.0, 1.0, 1.0)))
+    sol = solve_problem(problem)
+    assert sol.info.success and sol.problem.options.ground_rows
+    name, height = sol.problem.lowest_ground_point(sol.x)
+    assert height > 0.1, (name, height)
+    assert abs(sol.J - 0.118575) < 1e-6
+    message = sol.info.message
+    assert "ended with the stance knee 0.414 m below the ground" in message
+    counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
+    assert sum(counts) == sol.info.iterations
+    relaxed = GaitProblem(hip5_biped, problem.options)  # no rows: the same x is a KKT point
+    assert np.all(relaxed.inequality(sol.x) > -1e-10)
+    assert np.all(sol.problem.inequality(sol.x) > -1e-10)
+
+
 def test_a_locked_knee_is_no_free_torque(biped: Biped) -> None:
     """A locked knee's weight leaves J (its torque is the lock's reaction), so it is not
     raised: the solve is from the initial guess alone."""
