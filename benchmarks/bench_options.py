@@ -8,8 +8,9 @@ time around each model (shipped Table 1 and uniform rods, a 5 kg hip mass,
 example-robot-data's human and Bolt with the trunk dropped or lumped):
 periods 0.4-1.3 s, step lengths 0.2-0.7 of the leg length, slopes ±10°,
 1-4 segments, weights with zeros, every knee lock, a free period, the three
-objectives. Prints one row per case and the iteration statistics (overall,
-per model, per objective); exits 1 if a case does not converge.
+objectives. Prints one row per case, the iteration statistics (overall,
+per model, per objective) and which cases needed the ground rows
+(``GaitOptions.ground_rows``); exits 1 if a case does not converge.
 """
 
 from __future__ import annotations
@@ -111,6 +112,8 @@ def run(case: tuple[str, str, dict[str, Any]]) -> dict[str, Any]:
         "success": sol.info.success,
         "status": sol.info.status,
         "violation": sol.info.constraint_violation,
+        "ground_rows": sol.problem.options.ground_rows,
+        "lowest_point": sol.problem.lowest_ground_point(sol.x)[1],
     }
 
 
@@ -151,6 +154,12 @@ def main(argv: list[str] | None = None) -> int:
             groups.setdefault(r[key], []).append(r["iterations"])
         parts = [f"{k} {np.median(v):.0f} ({max(v)})" for k, v in groups.items()]
         print(f"iterations per {what}, median (max): {', '.join(parts)}")
+    grounded = [r["case"] for r in solved if r["ground_rows"]]
+    print(
+        f"solved again with the ground rows (a knee or the hip below the ground without them): "
+        f"{', '.join(grounded) or 'none'} ({len(grounded)} of {len(solved)}); the lowest knee or "
+        f"hip of any gait: {min(r['lowest_point'] for r in solved):.3g} m above the ground"
+    )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
