@@ -12,7 +12,8 @@ C = Z x + z0: the foot exchange of the angles (Eq. 4) and, with locked knees,
   the cyclic rate condition θ'(0) = impact(θ(T), θ'(T)) (Eq. 5-6);
 * inequalities: toe clearance above the ground at interior check times
   (nonlinear; optional), the stance knee, the hip and the swing knee above the
-  ground there (nonlinear; added where they bind, ``GaitOptions.ground_rows``),
+  ground there (nonlinear; added where a solve without them ends with one below,
+  ``GaitOptions.ground_rows``),
   knee flexion at every check time (linear).
 """
 
