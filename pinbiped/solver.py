@@ -759,6 +759,10 @@ def _solve_from(
     Only a zero weight has let an optimum do so (a 5 kg hip mass with a free ankle torque,
     continued in the mass, crouched with its knee 0.41 m below the ground at J = 0.0041).
     The rows are left out of the other solves, so their path is the same as without them.
+    In every solve, on the 152 cases of benchmarks/bench_options.py, they changed the path:
+    the same J on 144, higher on 7 (the lumped Bolt at 1 s 4 times, the lumped human's
+    0.7 m step by 8 %), lower on 1, in as many iterations; in every solve of the 14 with a
+    free joint torque, 22 % fewer iterations, J higher on 1 (Bolt, weights 1 1 1 0).
     """
     solution = _solve_once(problem, x0, maxiter, warm_violation, spent)
     if problem.options.ground_rows:
