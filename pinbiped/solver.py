@@ -637,11 +637,18 @@ def _solve_fixed(
     spent = simpler.info.iterations
     if spent >= maxiter:
         return _unsolved(problem, x0, simpler, what)
+    if simpler.problem.options.ground_rows and not problem.options.ground_rows:
+        # the simpler problem's gait went below the ground without them: so would this one
+        # (hip5 with a free ankle torque on two subsections: 1562 iterations to a crouch 0.41 m
+        # through the ground, then 266 with the rows, against 266 with the rows alone)
+        problem = GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
     first = _solve_from(problem, x0, maxiter - spent, warm_violation, spent)
     spent += first.info.iterations
     note = f"; started from where the solve of {what} ended"
     if simpler.info.success:
         note = f"; started from the optimum of {what}"
+    if simpler.problem.options.ground_rows:
+        note += ", with the ground rows that solve needed"
     solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
     # The work objectives always: on the 28 work and cost-of-transport cases of

@@ -231,6 +231,19 @@ def test_no_gait_crouches_through_the_ground(hip5_biped: Biped) -> None:
     assert np.all(sol.problem.inequality(sol.x) > -1e-10)
 
 
+def test_a_finer_solve_keeps_the_ground_rows_its_start_needed(hip5_biped: Biped) -> None:
+    """Two subsections start from the one-subsection optimum, which needed the ground rows:
+    the finer solve has them from the start (without them it took 1562 iterations to crouch
+    0.41 m through the ground before its solve with them, 2764 in all)."""
+    options = GaitOptions(weights=(0.0, 1.0, 1.0, 1.0), segments=2)
+    sol = solve_problem(GaitProblem(hip5_biped, options))
+    assert sol.info.success and sol.problem.options.ground_rows
+    assert "started from the optimum of one subsection, with the ground rows" in sol.info.message
+    assert "solved with the ground rows, as" not in sol.info.message  # no solve without them
+    assert sol.info.iterations <= 1300 and abs(sol.J - 0.002698555) < 1e-8
+    assert sol.problem.lowest_ground_point(sol.x)[1] > 0.2
+
+
 def test_a_locked_knee_is_no_free_torque(biped: Biped) -> None:
     """A locked knee's weight leaves J (its torque is the lock's reaction), so it is not
     raised: the solve is from the initial guess alone."""
