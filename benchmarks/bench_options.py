@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"iterations per {what}, median (max): {', '.join(parts)}")
     grounded = [r["case"] for r in solved if r["ground_rows"]]
     print(
-        f"solved again with the ground rows (a knee or the hip below the ground without them): "
+        f"gaits solved with the ground rows (a knee or the hip below the ground without them): "
         f"{', '.join(grounded) or 'none'} ({len(grounded)} of {len(solved)}); the lowest knee or "
         f"hip of any gait: {min(r['lowest_point'] for r in solved):.3g} m above the ground"
     )

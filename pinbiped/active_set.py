@@ -53,7 +53,7 @@ class ConstrainedProblem(Protocol):
         ...
 
     def inequality(self, x: np.ndarray) -> np.ndarray:
-        """The nonlinear inequalities g(x) >= 0 (toe clearance, physical rows)."""
+        """The nonlinear inequalities g(x) >= 0 (height rows, physical rows)."""
         ...
 
     def inequality_jacobian(self, x: np.ndarray) -> np.ndarray:
@@ -73,9 +73,10 @@ class Constraints:
     """Equalities h(x) = 0 and inequalities g(x) >= 0 of a gait problem.
 
     h: the problem's nonlinear equalities, then linear rows with equal
-    bounds. g: the problem's nonlinear inequalities (toe clearance [m] if on,
-    physical limits, a work objective's power rows), then every finite bound
-    of the linear rows (knee flexion [rad], period bounds) as a x + c >= 0.
+    bounds. g: the problem's nonlinear inequalities (height rows [m]: toe
+    clearance if on, ground rows if on; physical limits, a work objective's power
+    rows), then every finite bound of the linear rows (knee flexion [rad], period
+    bounds) as a x + c >= 0.
     """
 
     def __init__(self, problem: ConstrainedProblem, x: np.ndarray) -> None:

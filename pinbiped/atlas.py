@@ -151,6 +151,14 @@ def _read_cell(path: Path, base: GaitOptions, segments: int) -> SweepPoint:
         raise InputError(f"{path}: not an atlas cell this pinbiped can read") from None
 
 
+def _above_ground(biped: Biped, point: SweepPoint) -> bool:
+    """Whether a cell's gait has its knees and hip above the ground at the check times."""
+    from .solver import CONSTRAINT_TOL
+
+    problem = GaitProblem(biped, point.options)
+    return problem.lowest_ground_point(problem.x_from_knots(point.knots))[1] >= -CONSTRAINT_TOL
+
+
 def run_atlas(
     urdf: str,
     base: GaitOptions,
@@ -185,7 +193,11 @@ def run_atlas(
     for t, s in grid:
         path = folder / f"{cell_name(t, s)}.json"
         if (t, s) not in cells and path.is_file():
-            cells[(t, s)] = _read_cell(path, base, base.segments)
+            point = _read_cell(path, base, base.segments)
+            if point.options.ground_rows or _above_ground(biped, point):
+                cells[(t, s)] = point  # else solved again: a cell of an older pinbiped whose
+                # gait went through the ground (:func:`pinbiped.solver.solve_problem` now
+                # holds the knees and the hip above it)
 
     # Written when a round improves no cell, removed when a cell is written: a rerun of a
     # finished atlas then re-solves nothing (its first round would start every cell from

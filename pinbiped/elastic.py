@@ -3,7 +3,7 @@
 When no gait within the limits is found (:mod:`pinbiped.physical`), the question
 is whether one exists. :class:`ElasticProblem` relaxes every physical row g_i
 by one variable r >= 0, g_i(x) + r >= 0, keeps the gait's own constraints
-(touchdown, cyclic rates, toe clearance, knee flexion) and minimises ½ r².
+(touchdown, cyclic rates, toe clearance and ground rows, knee flexion) and minimises ½ r².
 An optimum with r > 0 is a local certificate: no nearby gait meets the
 limits; r is the violation in the rows' scale (a fraction of an effort or a
 velocity limit, rad, m g for the friction rows). The objective has no
@@ -61,7 +61,7 @@ class ElasticProblem(AppendedVariable):
         return out
 
     def inequality(self, y: np.ndarray) -> np.ndarray:
-        """The toe clearance, then the physical rows plus r."""
+        """The height rows (toe clearance, ground rows), then the physical rows plus r."""
         g = self.base.inequality(y[:-1])
         g[self.n_heights :] += y[-1]
         return g

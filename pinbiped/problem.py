@@ -115,9 +115,10 @@ class GaitOptions:
         ground_rows: The stance knee, the hip and (with ``clearance``) the swing knee
             also kept above the ground at the interior check times, as rows like the
             toe's. :func:`~pinbiped.solver.solve_problem` sets it when a solve without
-            them ends with one of those points below the ground, so every gait it returns
-            holds them; the rows are left out until then, as they bind only where a zero
-            weight lets the biped crouch through the ground.
+            them ends with one of those points below the ground, so every converged gait
+            it returns holds them; the rows are left out until then, as few solves need
+            them (a zero weight lets the biped crouch through the ground; so can a far
+            start).
 
     Raises:
         InputError: a value out of its range (each names the field and the range).

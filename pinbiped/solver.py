@@ -637,7 +637,8 @@ def _solve_fixed(
     spent = simpler.info.iterations
     if spent >= maxiter:
         return _unsolved(problem, x0, simpler, what)
-    if simpler.problem.options.ground_rows and not problem.options.ground_rows:
+    carried = simpler.problem.options.ground_rows and not problem.options.ground_rows
+    if carried:
         # the simpler problem's gait went below the ground without them: so would this one
         # (hip5 with a free ankle torque on two subsections: 1562 iterations to a crouch 0.41 m
         # through the ground, then 266 with the rows, against 266 with the rows alone)
@@ -647,7 +648,7 @@ def _solve_fixed(
     note = f"; started from where the solve of {what} ended"
     if simpler.info.success:
         note = f"; started from the optimum of {what}"
-    if simpler.problem.options.ground_rows:
+    if carried:
         note += ", with the ground rows that solve needed"
     solved, best = [simpler, first], first
     torque = problem.options.objective == "torque"
@@ -763,8 +764,11 @@ def _solve_from(
     solve from ``x0`` again with them held above it (``GaitOptions.ground_rows``) with the
     budget left, both counted.
 
-    Only a zero weight has let an optimum do so (a 5 kg hip mass with a free ankle torque,
-    continued in the mass, crouched with its knee 0.41 m below the ground at J = 0.0041).
+    Of the default solves only a zero weight has let an optimum do so (a 5 kg hip mass with
+    a free ankle torque, continued in the mass, crouched with its knee 0.41 m below the
+    ground at J = 0.0041); from a far start, as a random restart's, any model can (Table 1
+    from the guess with its stance shank turned by 3.1 rad: J = 0.199, the knee 0.45 m
+    below).
     The rows are left out of the other solves, so their path is the same as without them.
     In every solve, on the 152 cases of benchmarks/bench_options.py, they changed the path:
     the same J on 144, higher on 7 (the lumped Bolt at 1 s 4 times, the lumped human's
@@ -787,7 +791,7 @@ def _solve_from(
     again = _solve_once(grounded, x0, maxiter - used, warm_violation, spent + used)
     info = replace(
         again.info,
-        message=f"{again.info.message}; solved with the ground rows, as {found} "
+        message=f"{again.info.message}; a solve with the ground rows, as {found} "
         f"(in {used} iterations, counted)",
         iterations=used + again.info.iterations,
         seconds=solution.info.seconds + again.info.seconds,

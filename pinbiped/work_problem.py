@@ -40,8 +40,9 @@ class WorkProblem:
 
     Exposes what the solver uses (objective, gradient, Hessian, the
     constraints and their derivatives, the linear constraints) in y = (x, s).
-    The nonlinear inequalities (``inequality``) are the base problem's (toe
-    clearance if on, physical rows), then (s - p) / p_ref >= 0 and (s + p) / p_ref >= 0.
+    The nonlinear inequalities (``inequality``) are the base problem's (height
+    rows: toe clearance, ground rows; physical rows), then (s - p) / p_ref >= 0 and
+    (s + p) / p_ref >= 0.
     """
 
     def __init__(self, problem: GaitProblem, x0: np.ndarray | None = None) -> None:

@@ -236,3 +236,33 @@ def test_a_cell_whose_solver_fails_does_not_stop_the_atlas(
     assert rows[(0.5, 0.35)]["success"] is False and "impact QP" in rows[(0.5, 0.35)]["message"]
     again = atlas.run_atlas(urdf, base, [0.5, 0.6], [0.35], tmp_path, quiet=True)  # resumed
     assert not again[(0.5, 0.35)].success
+
+
+def test_an_older_cell_through_the_ground_is_solved_again(biped: Biped, tmp_path: Path) -> None:
+    """A cell an older pinbiped wrote (no ground_rows key) whose converged gait has the
+    stance knee below the ground is not kept on resume: the cell is solved again, above
+    the ground. Such a gait: Table 1 from the guess with its stance shank turned by 3.1
+    rad, solved without the ground rows (J = 0.199, the knee 0.45 m below)."""
+    from pinbiped import shipped_urdf
+    from pinbiped.atlas import _write_cell, run_atlas
+    from pinbiped.solver import WARM_VIOLATION, _solve_once
+    from pinbiped.sweep import SweepPoint
+
+    problem = GaitProblem(biped, GaitOptions())
+    knots = problem.knots(problem.initial_guess())
+    knots[:, 0, 0] += 3.1
+    through = _solve_once(problem, problem.x_from_knots(knots), 3000, WARM_VIOLATION)
+    assert through.info.success and through.problem.lowest_ground_point(through.x)[1] < -0.4
+    cells = tmp_path / "cells"
+    cells.mkdir()
+    point = SweepPoint(problem.options, through.J, through.objective, through.info,
+                       problem.knots(through.x), "default")  # fmt: skip
+    _write_cell(cells, point)
+    (cell,) = cells.glob("T*.json")
+    doc = json.loads(cell.read_text())
+    del doc["ground_rows"]  # as an older pinbiped wrote it
+    cell.write_text(json.dumps(doc))
+    done = run_atlas(str(shipped_urdf()), GaitOptions(), [0.6], [0.35], tmp_path, quiet=True)
+    kept = done[(0.6, 0.35)]
+    assert kept is not None and kept.success
+    assert abs(kept.J - 0.6028827094) < 1e-8  # the benchmark optimum, not J = 0.199
