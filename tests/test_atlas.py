@@ -252,7 +252,8 @@ def test_an_older_cell_through_the_ground_is_solved_again(biped: Biped, tmp_path
     knots = problem.knots(problem.initial_guess())
     knots[:, 0, 0] += 3.1
     through = _solve_once(problem, problem.x_from_knots(knots), 3000, WARM_VIOLATION)
-    assert through.info.success and through.problem.lowest_ground_point(through.x)[1] < -0.4
+    assert through.info.success and abs(through.J - 0.199) < 5e-4
+    assert -0.46 < through.problem.lowest_ground_point(through.x)[1] < -0.44
     cells = tmp_path / "cells"
     cells.mkdir()
     point = SweepPoint(problem.options, through.J, through.objective, through.info,
