@@ -35,6 +35,7 @@ from .files import load_json, read_input, write_json, write_text
 from .gait import Gait, SolverInfo, _problem_dict
 from .model import Biped
 from .problem import GaitOptions, GaitProblem
+from .solver import METHOD, above_ground, improves
 from .sweep import (
     SweepPoint,
     _first_starts,
@@ -151,14 +152,6 @@ def _read_cell(path: Path, base: GaitOptions, segments: int) -> SweepPoint:
         raise InputError(f"{path}: not an atlas cell this pinbiped can read") from None
 
 
-def _above_ground(biped: Biped, point: SweepPoint) -> bool:
-    """Whether a cell's gait has its knees and hip above the ground at the check times."""
-    from .solver import CONSTRAINT_TOL
-
-    problem = GaitProblem(biped, point.options)
-    return problem.lowest_ground_point(problem.x_from_knots(point.knots))[1] >= -CONSTRAINT_TOL
-
-
 def run_atlas(
     urdf: str,
     base: GaitOptions,
@@ -194,10 +187,12 @@ def run_atlas(
         path = folder / f"{cell_name(t, s)}.json"
         if (t, s) not in cells and path.is_file():
             point = _read_cell(path, base, base.segments)
-            if point.options.ground_rows or _above_ground(biped, point):
-                cells[(t, s)] = point  # else solved again: a cell of an older pinbiped whose
-                # gait went through the ground (:func:`pinbiped.solver.solve_problem` now
-                # holds the knees and the hip above it)
+            problem = GaitProblem(biped, point.options)
+            x = problem.x_from_knots(point.knots)
+            # A cell of an older pinbiped whose gait went through the ground is solved again
+            # (:func:`pinbiped.solver.solve_problem` now holds the knees and the hip above it).
+            if point.options.ground_rows or above_ground(problem, x):
+                cells[(t, s)] = point
 
     # Written when a round improves no cell, removed when a cell is written: a rerun of a
     # finished atlas then re-solves nothing (its first round would start every cell from
@@ -283,8 +278,6 @@ def solve_cell(
         return solve_point(urdf, options, starts, maxiter, tolerances)
     except SolverError as exc:
         problem = GaitProblem(Biped.from_urdf(urdf, tolerances), options)
-        from .solver import METHOD
-
         info = SolverInfo(
             METHOD,
             False,
@@ -299,8 +292,6 @@ def solve_cell(
 
 
 def _improves(new: SweepPoint, old: SweepPoint) -> bool:
-    from .solver import improves
-
     return improves(new.success, new.objective, old.success, old.objective)
 
 

@@ -606,8 +606,11 @@ class GaitProblem:
     def clearance_jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian of :meth:`clearance`: ∂toe/∂θ_i = (r_iz, -r_ix)."""
         r, g = self._clearance_links(x)
-        d_height = r[:, :, 1] * self.normal[0] - r[:, :, 0] * self.normal[1]  # (n, 4)
-        return np.einsum("ni,nix->nx", d_height, g)
+        return np.einsum("ni,nix->nx", self._link_slopes(r), g)
+
+    def _link_slopes(self, r: np.ndarray) -> np.ndarray:
+        """∂(r_i · n)/∂θ_i = r_iz n_x - r_ix n_z for link vectors r (n, 4, 2): (n, 4)."""
+        return np.asarray(r[:, :, 1] * self.normal[0] - r[:, :, 0] * self.normal[1])
 
     @property
     def ground_points(self) -> tuple[int, ...]:
@@ -615,20 +618,24 @@ class GaitProblem:
         stance foot: 1 the stance knee, 2 the hip, 3 the swing knee (with ``clearance``)."""
         return (1, 2, 3) if self.options.clearance else (1, 2)
 
+    @property
+    def _ground_columns(self) -> list[int]:
+        """The columns of :attr:`ground_points` in per-link cumulative sums (k - 1)."""
+        return [k - 1 for k in self.ground_points]
+
     def ground(self, x: np.ndarray) -> np.ndarray:
         """Heights above the ground of :attr:`ground_points` at the interior check times,
         point by point [m] (rows of the problem with ``ground_rows``)."""
         r, _ = self._clearance_links(x)
         heights = np.cumsum(r @ self.normal, axis=1)  # (n, 4): after 1, 2, 3, 4 links
-        return np.asarray(heights[:, [k - 1 for k in self.ground_points]].T.ravel())
+        return np.asarray(heights[:, self._ground_columns].T.ravel())
 
     def ground_jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian of :meth:`ground`: the point after k links moves with θ_i, i < k, as
         the toe does (:meth:`clearance_jacobian`)."""
         r, g = self._clearance_links(x)
-        d_height = r[:, :, 1] * self.normal[0] - r[:, :, 0] * self.normal[1]  # (n, 4)
-        points = np.cumsum(d_height[:, :, None] * g, axis=1)  # (n, 4, n_x)
-        rows = points[:, [k - 1 for k in self.ground_points]]
+        points = np.cumsum(self._link_slopes(r)[:, :, None] * g, axis=1)  # (n, 4, n_x)
+        rows = points[:, self._ground_columns]
         return np.asarray(np.swapaxes(rows, 0, 1).reshape(-1, self.n_x))
 
     def ground_hessian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -636,7 +643,7 @@ class GaitProblem:
         by the multipliers of the points beyond it."""
         r, g = self._clearance_links(x)
         per_point = np.zeros((len(r), N_LINKS))  # v of the point after k links, column k - 1
-        per_point[:, [k - 1 for k in self.ground_points]] = v.reshape(-1, len(r)).T
+        per_point[:, self._ground_columns] = v.reshape(-1, len(r)).T
         beyond = np.cumsum(per_point[:, ::-1], axis=1)[:, ::-1]  # Σ over the points k > i
         curv = -beyond * (r @ self.normal)
         return np.asarray(np.einsum("ni,nix,niy->xy", curv, g, g))

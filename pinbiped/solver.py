@@ -747,6 +747,12 @@ def _unsolved(problem: GaitProblem, x: np.ndarray, simpler: Solution, what: str)
     return Solution(problem, x, info)
 
 
+def above_ground(problem: GaitProblem, x: np.ndarray) -> bool:
+    """Whether x's gait has the stance knee, the hip and the swing knee above the ground at
+    the check times, to ``CONSTRAINT_TOL`` (whether or not ``problem`` has the ground rows)."""
+    return problem.lowest_ground_point(x)[1] >= -CONSTRAINT_TOL
+
+
 def _kept(solution: Solution) -> tuple[bool, float]:
     """A solution as :func:`improves` compares it: converged, and its minimised objective."""
     return solution.info.success, solution.objective
@@ -776,11 +782,9 @@ def _solve_from(
     free joint torque, 22 % fewer iterations, J higher on 1 (Bolt, weights 1 1 1 0).
     """
     solution = _solve_once(problem, x0, maxiter, warm_violation, spent)
-    if problem.options.ground_rows:
+    if problem.options.ground_rows or above_ground(solution.problem, solution.x):
         return solution
     what, low = solution.problem.lowest_ground_point(solution.x)
-    if low >= -CONSTRAINT_TOL:
-        return solution
     found = f"the solve without the ground rows ended with the {what} {-low:.3g} m below the ground"
     used = solution.info.iterations
     if used >= maxiter:
