@@ -205,7 +205,8 @@ def _map(
     ``finished(k, point)`` is called as each job's result comes in.
 
     Raises _LostError, with the jobs finished by then (None for the others), if the
-    executor goes away.
+    executor goes away; ``finished`` is called for those too (the ones found finished
+    after the first lost result as well).
     """
     if executor is None:
         out = []
@@ -225,8 +226,10 @@ def _map(
             progress.tick(point.name)
     except _LOST as exc:
         for k, fut in enumerate(futures):
-            if done[k] is None:
-                done[k] = _salvaged(fut)
+            if done[k] is None and (point := _salvaged(fut)) is not None:
+                done[k] = point
+                if finished is not None:  # an atlas writes its cell: the resume keeps it
+                    finished(k, point)
         raise _LostError(done, _lost_reason(exc)) from None
     return [pt for pt in done if pt is not None]
 

@@ -184,6 +184,30 @@ def test_a_future_cancelled_while_the_lost_sweep_salvages_is_not_kept() -> None:
     assert lost.value.reason == "the executor failed mid-sweep (OSError: Stream is closed)"
 
 
+def test_a_job_finished_after_the_lost_one_reaches_the_finished_callback() -> None:
+    """An atlas writes each cell from ``finished``: a job that had finished behind the
+    first lost result is salvaged and passed to it too, so the resume keeps its cell
+    (it was kept in memory alone, and solved again on resume)."""
+    first, behind = SimpleNamespace(name="first"), SimpleNamespace(name="behind")
+    futures = iter([_Future(first), _Future(raises=OSError("Stream is closed")), _Future(behind)])
+
+    class Executor:
+        def submit(self, fn: object, *job: object) -> _Future:
+            return next(futures)
+
+    seen: list[tuple[int, object]] = []
+    with pytest.raises(pinbiped.sweep._LostError) as lost:
+        pinbiped.sweep._map(
+            Executor(),
+            print,
+            [()] * 3,
+            pinbiped.sweep._Progress(quiet=True),
+            lambda k, point: seen.append((k, point)),
+        )
+    assert seen == [(0, first), (2, behind)]
+    assert lost.value.done == [first, None, behind]
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_pool_workers_die_with_their_parent(tmp_path: Path) -> None:
     run = subprocess.Popen(
