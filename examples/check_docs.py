@@ -458,6 +458,32 @@ def _simulate(where: Path, *args: str) -> dict:  # type: ignore[type-arg]
     return json.loads((where / "walk" / "walk.json").read_text())  # type: ignore[no-any-return]
 
 
+_KERNEL_SOLVE = (
+    "import pinbiped; from pinbiped import *; from pinbiped.solver import solve_problem;"
+    "p = GaitProblem(Biped.from_urdf(shipped_urdf('biped4_rod')), GaitOptions(period=0.65));"
+    "s = solve_problem(p, p.initial_guess()); print(s.info.iterations, s.J.hex())"
+)
+
+
+def kernels() -> dict[str, float]:
+    """README's BLAS kernels: the rods at 0.65 s from the guess with each of three kernels
+    (fresh processes; ``OPENBLAS_CORETYPE`` set, as pinbiped leaves a set one): iterations,
+    and the largest relative difference of J."""
+    import os
+
+    counts, costs = {}, []
+    for kernel in ("Haswell", "Sandybridge", "Prescott"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel}
+        done = subprocess.run(
+            [sys.executable, "-c", _KERNEL_SOLVE], env=env, capture_output=True, text=True,
+            timeout=600, check=True,
+        )  # fmt: skip
+        iterations, cost = done.stdout.split()[-2:]
+        counts[kernel.lower()] = float(iterations)
+        costs.append(float.fromhex(cost))
+    return counts | {"spread": (max(costs) - min(costs)) / min(costs)}
+
+
 def walks() -> dict[str, float]:
     """README's "Walking many steps": the benchmark gait walked open loop and with feedback."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -588,7 +614,7 @@ SOURCES += (
                 "README.md",
                 "free in 0.3-1.2 s ends at J = {dJ:.6f}\n(T = {dT:.4f} s), as `--restarts 2` does "
                 "(J = {rJ:.6f}, T = {rT:.4f} s); from the\ninitial guess alone it ends at "
-                "J = {gJ:.6f} (T = {gT:.4f} s).",
+                "J = {gJ:.6f} (T = {gT:.4f} s)",
             ),
         ),
     ),
@@ -660,6 +686,18 @@ SOURCES += (
         ),
     ),
     Source("benchmark", benchmark, (*_TABLE, _RODS, _DIP)),
+    Source(
+        "kernels",
+        kernels,
+        (
+            Quote(
+                "README.md",
+                "the rods at 0.65 s from the\ninitial guess take {haswell:d} iterations with "
+                "the Haswell kernels, {sandybridge:d} with\nSandybridge's, {prescott:d} with "
+                "Prescott's, J the same to {spread:.0e})",
+            ),
+        ),
+    ),
     Source(
         "walk",
         walks,

@@ -25,6 +25,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from pinbiped._startup import blas_environment
+
 try:
     import nbformat
     from nbclient import NotebookClient
@@ -41,12 +43,12 @@ CELL_TIMEOUT = 300  # s, per cell; the whole notebook takes well under a minute
 
 
 def kernel_environment() -> None:
-    """This checkout first on the kernel's import path; one BLAS thread (see
-    :func:`pinbiped._startup.single_threaded_blas`). The kernel inherits the environment."""
+    """This checkout first on the kernel's import path; pinbiped's BLAS settings (see
+    :func:`pinbiped._startup.blas_environment`). The kernel inherits the environment."""
     path = os.environ.get("PYTHONPATH")
     os.environ["PYTHONPATH"] = str(ROOT) if not path else os.pathsep.join([str(ROOT), path])
-    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
+    for name, value in blas_environment().items():
+        os.environ.setdefault(name, value)
 
 
 def execute(source: Path, timeout: int = CELL_TIMEOUT) -> nbformat.NotebookNode:

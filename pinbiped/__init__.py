@@ -4,10 +4,10 @@ URDF -> :class:`Biped` (Pinocchio models) -> :class:`GaitProblem` ->
 :func:`solve` -> :class:`Gait` (``gait.json``).
 """
 
-from ._startup import guard_startup, single_threaded_blas
+from ._startup import guard_startup, pinned_blas
 
 guard_startup()  # before the heavy imports below: see pinbiped._startup
-single_threaded_blas()
+pinned_blas()
 
 from .errors import InputError, ModelError, PinbipedError, SolverError
 from .gait import Gait

@@ -21,6 +21,7 @@ command's ``main`` replaces them (:func:`pinbiped.cli.take_signals`).
 from __future__ import annotations
 
 import os
+import platform
 import signal
 import sys
 import threading
@@ -90,18 +91,49 @@ def held_signals() -> Iterator[None]:
 
 
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+BLAS_KERNEL = ("OPENBLAS_CORETYPE", "Haswell")  # AVX2 + FMA: x86-64 since 2013, AMD Zen
 
 
-def single_threaded_blas() -> None:
-    """One BLAS thread, unless the environment says otherwise or NumPy is already loaded.
+def _has_avx2_fma() -> bool:
+    """Whether this is an x86-64 CPU with AVX2 and FMA (read on Linux; elsewhere False)."""
+    if platform.machine() not in ("x86_64", "AMD64"):
+        return False
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as info:
+            flags = next((line.split() for line in info if line.startswith("flags")), [])
+    except OSError:
+        return False
+    return "avx2" in flags and "fma" in flags
 
-    pinbiped's matrices are small (at most about a thousand rows), and OpenBLAS'
-    threads spin-wait against any other busy process: a sweep's workers, or a shared
-    machine. Bolt at T = 1 s with ``--knee-range pi`` (124 inequalities) took 38.7 s
-    with its threads and 1.0 s without, the other core busy; the benchmark 0.11 s both
-    ways. Set ``OPENBLAS_NUM_THREADS`` before importing pinbiped to choose otherwise.
+
+def blas_environment() -> dict[str, str]:
+    """The BLAS settings pinbiped runs with, as environment variables.
+
+    One thread: pinbiped's matrices are small (at most about a thousand rows), and
+    OpenBLAS' threads spin-wait against any other busy process: a sweep's workers, or a
+    shared machine. Bolt at T = 1 s with ``--knee-range pi`` (124 inequalities) took
+    38.7 s with its threads and 1.0 s without, the other core busy; the benchmark 0.11 s
+    both ways.
+
+    One kernel on every x86-64 CPU with AVX2: OpenBLAS picks its kernels by CPU, they
+    round differently, and trust-constr's path amplifies that into other iteration
+    counts (the rods at 0.65 s from the initial guess: 209 iterations with the Haswell
+    kernels, which an AMD EPYC picks itself, 161 with Sandybridge's, 184 with
+    Prescott's; at most 150 with those an Intel Xeon picked). With one kernel the counts
+    that the README and the tests quote hold on other x86-64 machines too (as far as the
+    other libraries' own CPU dispatch, proxsuite's AVX-512 build among them, allows).
     """
+    env = dict.fromkeys(BLAS_THREADS, "1")
+    if _has_avx2_fma():
+        env[BLAS_KERNEL[0]] = BLAS_KERNEL[1]
+    return env
+
+
+def pinned_blas() -> None:
+    """:func:`blas_environment`, unless the environment says otherwise or NumPy is already
+    loaded. Set ``OPENBLAS_NUM_THREADS`` or ``OPENBLAS_CORETYPE`` before importing
+    pinbiped to choose otherwise."""
     if "numpy" in sys.modules:
         return
-    for name in BLAS_THREADS:
-        os.environ.setdefault(name, "1")
+    for name, value in blas_environment().items():
+        os.environ.setdefault(name, value)

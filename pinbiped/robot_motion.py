@@ -81,7 +81,8 @@ class RobotMotion:
             u: The 4-link torques (n x 4, paper sign).
             stance: Which leg stands at each sample (0: ``leg``, 1: ``other_leg``).
         """
-        n, out = len(stance), {}
+        n = len(stance)
+        out: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         for name in revolute_joints(self.model):
             q = np.full(n, self.q0[self.model.joints[self.model.getJointId(name)].idx_q])
             out[name] = (q, np.zeros(n), np.zeros(n), np.full(n, np.nan))
@@ -97,8 +98,8 @@ class RobotMotion:
                 (c_sw, d_sw), (c_st, d_st) = roles[0][name], roles[1][name]
                 q0 = out[name][0]
                 q = np.where(stands, theta[0] @ c_st + d_st, theta[0] @ c_sw + d_sw)
-                rates = [np.where(stands, d @ c_st, d @ c_sw) for d in theta[1:]]
-                out[name] = (q0 + _wrap(q - q0), *rates, torque[i])
+                dq, ddq = (np.where(stands, d @ c_st, d @ c_sw) for d in theta[1:3])
+                out[name] = (q0 + _wrap(q - q0), dq, ddq, torque[i])
             if len(names) == 3:
                 q, dq, ddq, _ = out[names[2]]
                 out[names[2]] = (q, dq, ddq, np.where(stands, signs[2] * -u[:, 0], np.nan))

@@ -789,7 +789,9 @@ def _solve_from(
     used = solution.info.iterations
     if used >= maxiter:
         message = f"{found}, and no budget was left to solve with them; try --max-iterations"
-        info = replace(solution.info, success=False, message=f"{message} {2 * (spent + maxiter)}")
+        info = replace(  # not trust-constr's status 3 either: the problem is not solved
+            solution.info, success=False, status=0, message=f"{message} {2 * (spent + maxiter)}"
+        )
         return Solution(solution.problem, solution.x, info)
     grounded = GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
     again = _solve_once(grounded, x0, maxiter - used, warm_violation, spent + used)
@@ -1128,7 +1130,8 @@ def solve_best(
     workers: int = 1,
     maxiter: int = MAX_ITERATIONS,
 ) -> tuple[Solution, list[tuple[str, float, bool]]]:
-    """The lowest objective that converged from the default start and ``restarts`` random ones.
+    """The lowest objective that converged from the default start and ``restarts`` random ones
+    (a later start replaces the one kept only if lower by ``IMPROVEMENT`` relative).
 
     The random starts are :meth:`~pinbiped.problem.GaitProblem.random_starts` (seeded: the same
     in every run). With ``workers`` > 1 they are solved on local processes,

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem
+from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem, solver
 from pinbiped.model import exchange_angles
 from pinbiped.optimize import main
 from pinbiped.paths import shipped_urdf
@@ -172,7 +172,11 @@ def test_restarts_on_one_gait_keep_the_lowest_j(tmp_path: Path, capsys) -> None:
     problem = GaitProblem(Biped.from_urdf(shipped_urdf()), options)
     best, starts = solve_best(problem, str(shipped_urdf()), 2, workers=1)
     assert written["J"] == pytest.approx(best.J, rel=1e-12)
-    assert min(J for _, J, ok in starts if ok) == best.J
+    # The lowest, to IMPROVEMENT: a later start replaces the one kept only if that much lower
+    # (here all three end at the same optimum, one 5e-16 relative below the default's).
+    lowest = min(J for _, J, ok in starts if ok)
+    assert any(J == best.J for _, J, ok in starts if ok)
+    assert lowest <= best.J <= lowest / (1 - solver.IMPROVEMENT)
 
 
 def test_forward_warnings_say_only_what_was_measured() -> None:

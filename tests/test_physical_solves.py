@@ -188,3 +188,29 @@ def test_blas_is_single_threaded_unless_chosen(tmp_path: Path) -> None:
             [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
         )
         assert done.stdout.strip() == expected
+
+
+def test_blas_runs_one_kernel_on_avx2_machines_unless_chosen() -> None:
+    """The kernel OpenBLAS reports it loaded, in fresh processes: Haswell's on an AVX2
+    machine whatever its own pick (an AVX-512 or a Zen CPU), or the one the user set."""
+    import os
+    import subprocess
+    import sys
+
+    from pinbiped._startup import _has_avx2_fma
+
+    if not _has_avx2_fma():
+        pytest.skip("no AVX2 and FMA: OpenBLAS picks its kernels itself")
+    code = (
+        "import os, pinbiped, scipy.linalg, numpy as np; from threadpoolctl import threadpool_info;"
+        "print(os.environ['OPENBLAS_CORETYPE'], sorted({i.get('architecture', '') for i in "
+        "threadpool_info() if i['internal_api'] == 'openblas'}))"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    for preset, expected in ((None, "Haswell"), ("Sandybridge", "Sandybridge")):
+        if preset is not None:
+            env["OPENBLAS_CORETYPE"] = preset
+        done = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        assert done.stdout.split(" ", 1) == [expected, f"['{expected}']\n"], done.stdout
