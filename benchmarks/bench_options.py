@@ -10,7 +10,8 @@ periods 0.4-1.3 s, step lengths 0.2-0.7 of the leg length, slopes ±10°,
 1-4 segments, weights with zeros, every knee lock, a free period, the three
 objectives. Prints one row per case, the iteration statistics (overall,
 per model, per objective) and which cases needed the ground rows
-(``GaitOptions.ground_rows``); exits 1 if a case does not converge.
+(``GaitOptions.ground_rows``); exits 1 if a case does not converge. Two runs' ``--json``
+(before and after a solver change) are compared case by case by compare_options.py.
 """
 
 from __future__ import annotations
