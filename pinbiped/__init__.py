@@ -4,10 +4,11 @@ URDF -> :class:`Biped` (Pinocchio models) -> :class:`GaitProblem` ->
 :func:`solve` -> :class:`Gait` (``gait.json``).
 """
 
-from ._startup import guard_startup, pinned_blas
+from ._startup import guard_startup, pinned_blas, pinned_proxsuite
 
 guard_startup()  # before the heavy imports below: see pinbiped._startup
 pinned_blas()
+pinned_proxsuite()
 
 from .errors import InputError, ModelError, PinbipedError, SolverError
 from .gait import Gait

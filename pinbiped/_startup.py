@@ -20,13 +20,16 @@ command's ``main`` replaces them (:func:`pinbiped.cli.take_signals`).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import platform
 import signal
 import sys
 import threading
+import types
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import FrameType
 
 _QUIET_EXIT = {"view": 0}  # the live view ends on a signal with 0; the others with 130
@@ -127,6 +130,33 @@ def blas_environment() -> dict[str, str]:
     if _has_avx2_fma():
         env[BLAS_KERNEL[0]] = BLAS_KERNEL[1]
     return env
+
+
+def pinned_proxsuite() -> None:
+    """Make proxsuite load its AVX2 build on any CPU with AVX2 and FMA, AVX-512 ones too,
+    unless proxsuite is already imported (then its own pick stands).
+
+    proxsuite picks among its builds (AVX-512, AVX2, generic) by asking its compiled
+    ``instructionset`` module, and its builds round differently: the rods at 0.65 s from
+    the initial guess take 209 iterations with the AVX2 build, 256 with the generic one.
+    So the real ``instructionset`` is loaded here, and the module proxsuite then finds is
+    a copy that answers "no AVX-512". Does nothing where that module is not found.
+    """
+    if "proxsuite" in sys.modules or not _has_avx2_fma():
+        return
+    try:
+        spec = importlib.util.find_spec("proxsuite")  # finds the package, imports nothing
+        folder = Path(next(iter(spec.submodule_search_locations or ())))  # type: ignore[union-attr]
+        path = next(folder.glob("instructionset.*"))
+        found = importlib.util.spec_from_file_location("proxsuite.instructionset", path)
+        real = importlib.util.module_from_spec(found)  # type: ignore[arg-type]
+        found.loader.exec_module(real)  # type: ignore[union-attr]
+    except (ImportError, OSError, StopIteration, AttributeError):
+        return
+    shim = types.ModuleType(real.__name__, real.__doc__)
+    shim.__dict__.update({k: v for k, v in vars(real).items() if not k.startswith("__")})
+    shim.has_AVX512F = lambda: False  # type: ignore[attr-defined]
+    sys.modules[real.__name__] = shim
 
 
 def pinned_blas() -> None:

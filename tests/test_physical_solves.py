@@ -214,3 +214,29 @@ def test_blas_runs_one_kernel_on_avx2_machines_unless_chosen() -> None:
             [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
         )
         assert done.stdout.split(" ", 1) == [expected, f"['{expected}']\n"], done.stdout
+
+
+def test_proxsuite_loads_its_avx2_build_on_avx2_machines_unless_imported_first() -> None:
+    """pinbiped first: proxsuite asks a copy of its instructionset module that denies AVX-512
+    and loads its AVX2 build (an AVX-512 machine's own pick would be its AVX-512 build);
+    proxsuite first: its own module and pick stand."""
+    import subprocess
+    import sys
+
+    from pinbiped._startup import _has_avx2_fma
+
+    if not _has_avx2_fma():
+        pytest.skip("no AVX2 and FMA: proxsuite picks its build itself")
+    code = (
+        "import sys, {first}, {second}; m = sys.modules['proxsuite.instructionset'];"
+        "print(proxsuite._submodule.__name__, hasattr(m, '__file__'), m.has_AVX512F())"
+    )
+    runs = {}
+    for first, second in (("pinbiped", "proxsuite"), ("proxsuite", "pinbiped")):
+        done = subprocess.run(
+            [sys.executable, "-c", code.format(first=first, second=second)],
+            capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        runs[first] = done.stdout.split()
+    assert runs["pinbiped"] == ["proxsuite.proxsuite_pywrap_avx2", "False", "False"]
+    assert runs["proxsuite"][1] == "True"  # the compiled module itself
