@@ -987,6 +987,13 @@ def check_generated(doc: str, name: str) -> tuple[str, list[str]]:
 # -- command line -----------------------------------------------------------------------
 
 
+def names() -> list[str]:
+    """The names ``--only`` takes: each source, block and snippet, and ``reproduction`` (the
+    tables' with ``--tables``)."""
+    quoted = [*SOURCES, *BLOCKS, *SNIPPETS]
+    return list(dict.fromkeys([*(q.name for q in quoted), "reproduction"]))  # "human": both
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group(required=True)
@@ -998,6 +1005,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     only = None if args.only is None else set(args.only.split(","))
+    unknown = sorted((only or set()) - {*names(), *(t.name for t in TABLES)})
+    if unknown:
+        print(f"check_docs.py: error: no source, block or table named {', '.join(unknown)}")
+        return 2
     docs: dict[str, str] = {}
     problems: list[str] = []
 

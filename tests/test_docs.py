@@ -5,20 +5,44 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_quoted_numbers_agree_with_fresh_runs() -> None:
+def _check_docs() -> Any:
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        import check_docs
+    finally:
+        sys.path.pop(0)
+    return check_docs
+
+
+# One test per source, block and snippet (check_docs.py --check --only NAME): together they
+# took 247 s in one process, the suite's longest test; apart the workers share them.
+@pytest.mark.parametrize("name", _check_docs().names())
+def test_quoted_numbers_agree_with_fresh_runs(name: str) -> None:
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "check_docs.py"), "--check"],
+        [sys.executable, str(ROOT / "examples" / "check_docs.py"), "--check", "--only", name],
         capture_output=True,
         text=True,
         timeout=900,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "the docs agree with fresh runs" in proc.stdout
+
+
+def test_an_unknown_name_is_refused() -> None:
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "check_docs.py"), "--check", "--only", "nope"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "no source, block or table named nope" in proc.stdout
 
 
 @pytest.mark.parametrize("block_name", ["default", "human"])
