@@ -38,6 +38,7 @@ import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and th
 import argparse
 import functools
 import json
+import os
 import re
 import subprocess
 import sys
@@ -459,7 +460,7 @@ def _simulate(where: Path, *args: str) -> dict:  # type: ignore[type-arg]
 
 
 _KERNEL_SOLVE = (
-    "import pinbiped; from pinbiped import *; from pinbiped.solver import solve_problem;"
+    "from pinbiped import Biped, GaitOptions, GaitProblem, shipped_urdf, solve_problem;"
     "p = GaitProblem(Biped.from_urdf(shipped_urdf('biped4_rod')), GaitOptions(period=0.65));"
     "s = solve_problem(p, p.initial_guess()); print(s.info.iterations, s.J.hex())"
 )
@@ -469,8 +470,6 @@ def kernels() -> dict[str, float]:
     """README's BLAS kernels: the rods at 0.65 s from the guess with each of three kernels
     (fresh processes; ``OPENBLAS_CORETYPE`` set, as pinbiped leaves a set one): iterations,
     and the largest relative difference of J."""
-    import os
-
     counts, costs = {}, []
     for kernel in ("Haswell", "Sandybridge", "Prescott"):
         env = {**os.environ, "OPENBLAS_CORETYPE": kernel}

@@ -20,6 +20,7 @@ command's ``main`` replaces them (:func:`pinbiped.cli.take_signals`).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 import platform
@@ -94,9 +95,10 @@ def held_signals() -> Iterator[None]:
 
 
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-BLAS_KERNEL = ("OPENBLAS_CORETYPE", "Haswell")  # AVX2 + FMA: x86-64 since 2013, AMD Zen
+BLAS_KERNEL = "Haswell"  # OPENBLAS_CORETYPE: AVX2 + FMA, x86-64 since 2013, AMD Zen
 
 
+@functools.cache  # both pins ask, at import
 def _has_avx2_fma() -> bool:
     """Whether this is an x86-64 CPU with AVX2 and FMA (read on Linux; elsewhere False)."""
     if platform.machine() not in ("x86_64", "AMD64"):
@@ -123,12 +125,12 @@ def blas_environment() -> dict[str, str]:
     counts (the rods at 0.65 s from the initial guess: 209 iterations with the Haswell
     kernels, which an AMD EPYC picks itself, 161 with Sandybridge's, 184 with
     Prescott's; at most 150 with those an Intel Xeon picked). With one kernel the counts
-    that the README and the tests quote hold on other x86-64 machines too (as far as the
-    other libraries' own CPU dispatch, proxsuite's AVX-512 build among them, allows).
+    that the README and the tests quote hold on other x86-64 machines too, as far as
+    NumPy's own CPU dispatch allows (proxsuite's is pinned by :func:`pinned_proxsuite`).
     """
     env = dict.fromkeys(BLAS_THREADS, "1")
     if _has_avx2_fma():
-        env[BLAS_KERNEL[0]] = BLAS_KERNEL[1]
+        env["OPENBLAS_CORETYPE"] = BLAS_KERNEL
     return env
 
 
