@@ -762,8 +762,21 @@ class GaitProblem:
         rng, x0 = np.random.default_rng(seed), self.initial_guess()
         return [x0 + rng.normal(scale=0.3, size=self.n_x) for _ in range(count)]
 
-    def initial_guess(self) -> np.ndarray:
-        """Straight legs at touchdown, angles linear in time between the two postures."""
+    def initial_guess(self, height: float = 1.0) -> np.ndarray:
+        """Angles linear in time between the two touchdown postures, both feet on the ground.
+
+        Args:
+            height: The hip's height over the ground at touchdown, as a fraction of the
+                straight-legged height [-], in (0, 1]: 1, straight legs (the default);
+                below 1, a crouch with the knees flexed the way the knee rows allow
+                (the shank and thigh of each leg by the law of cosines; knees not locked).
+        """
+        if not 0.0 < height <= 1.0:
+            raise InputError(f"a crouched guess's hip height must be in (0, 1], not {height}")
+        if height < 1.0 and self.options.lock_knee != "none":
+            raise InputError(
+                f"a crouched guess needs both knees free, not --lock-knee {self.options.lock_knee}"
+            )
         links = self.biped.links
         stance_leg = links[0].length + links[1].length
         swing_leg = links[2].length + links[3].length
@@ -774,10 +787,16 @@ class GaitProblem:
                 f"{min(stance_leg, swing_leg):.4g} m long reach less than "
                 f"{2 * min(stance_leg, swing_leg):.4g} m"
             )
-        hip = self.target / 2 + np.sqrt(stance_leg**2 - half**2) * self.normal
+        hip = self.target / 2 + height * np.sqrt(stance_leg**2 - half**2) * self.normal
         up = np.arctan2(hip[0], hip[1])
         down = np.arctan2(self.target[0] - hip[0], self.target[1] - hip[1]) % (2 * np.pi)
         theta_e = np.array([up, up, down, down])
+        if height < 1.0:  # knee flexion θ2 - θ1 < 0 and θ3 - θ4 < 0 (knee_flexion)
+            stance = _bent(float(np.linalg.norm(hip)), links[0].length, links[1].length)
+            swing = _bent(
+                float(np.linalg.norm(self.target - hip)), links[3].length, links[2].length
+            )
+            theta_e += np.array([stance[0], -stance[1], -swing[1], swing[0]])
         theta_b = exchange_angles(theta_e)
         m = self.options.segments
         knots = np.zeros((m + 1, N_DERIV, N_LINKS))
@@ -785,3 +804,11 @@ class GaitProblem:
             knots[j, 0] = theta_b + (theta_e - theta_b) * t / self.options.period
             knots[j, 1] = (theta_e - theta_b) / self.options.period
         return self.x_from_knots(knots)
+
+
+def _bent(reach: float, shank: float, thigh: float) -> tuple[float, float]:
+    """The angles [rad] between a leg's foot-to-hip line and its shank, and its thigh,
+    with the foot and the hip ``reach`` [m] apart (law of cosines; straight if out of reach)."""
+    cos_shank = (shank**2 + reach**2 - thigh**2) / (2 * shank * reach)
+    cos_thigh = (thigh**2 + reach**2 - shank**2) / (2 * thigh * reach)
+    return float(np.arccos(min(cos_shank, 1.0))), float(np.arccos(min(cos_thigh, 1.0)))

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from concurrent.futures import BrokenExecutor
 from dataclasses import dataclass, fields, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -134,9 +136,25 @@ EXTRA_MASS_STEPS = (0.25, 0.5, 0.75, 0.9)
 # and 18 cases: the same J on every one, in 17140 iterations instead of 22878 with each
 # lighter model solved to its KKT point; 1e-6 and 3e-6 reached higher J on 2-4 cases.
 CONTINUATION_BARRIER = 1e-7
+# A free joint torque is solved from crouched guesses too (GaitProblem.initial_guess with
+# the hip at these fractions of its straight-legged height): with the stance ankle's torque
+# free the optimum can lean the stance shank far forward on bent knees. Of 18 free-torque
+# cases (weights 0 1 1 1, 1 1 1 0 and 0 1 1 0 on the human, Bolt, both lumped, hip5 and
+# Table 1, knees free), solved from the guess at 0.9, 0.8 and 0.7: lower than the default then (from
+# the guess, continued and raised) on 5, the lumped human's 0 1 1 1 4.8 times (J = 53.157
+# against 256.15; --restarts 4 had not found it either), its 0 1 1 0 174 times, the human's
+# 0 1 1 0 86 times (at 0.7 only), the lumped Bolt's 0 1 1 1 1.5 times, Bolt's 0 1 1 0 by
+# 8 % (0.8 and 0.7); no height reached every one of those lowest, 0.9 and 0.7 together all
+# but Bolt's 0 1 1 0 (1.6 % above 0.8's). Two free torques (0 1 1 0) on the lumped Bolt,
+# hip5 and Table 1 ran from the crouches to 3000 iterations unconverged, at J ~ 1e-7 (a
+# nearly passive gait). On the 21 cases of benchmarks/bench_starts.py with no free torque,
+# neither 0.95 nor 0.85 reached a lower J than the default.
+CROUCH_HEIGHTS = (0.9, 0.7)
 METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
+# Another start of a solve: what it is, the solve that found it (None: none) and its x.
+_Start = tuple[str, "Solution | None", np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -531,8 +549,9 @@ def solve_problem(
     them (``EXTRA_MASS_STEPS``, at the check times alone, each lighter model to a barrier
     parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
     (not with physical limits), and a free joint torque (a zero weight, its knee not
-    locked) from near the optimum with that weight raised and from the initial guess,
-    the lowest kept. Iterations and seconds are the totals of all runs, that solve's
+    locked) from near the optimum with that weight raised, from the initial guess, and
+    with both knees free from the guess crouched (``CROUCH_HEIGHTS``), the lowest kept.
+    Iterations and seconds are the totals of all runs, that solve's
     included.
 
     Args:
@@ -670,14 +689,22 @@ def _solve_fixed(
 
 def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
-    initial guess, then with the budget left from near the optimum of each other start
-    (:func:`_continued` in the extra masses, :func:`_raised` weights), the lowest kept. The
-    guess first: a small budget ends where the guess alone would."""
+    initial guess, then with the budget left from each other start (near the optimum of
+    :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
+    :func:`_crouched`), the lowest kept. The guess first: a small budget ends where the
+    guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
     spent, solved, best = guess.info.iterations, [guess], guess
     ends: list[tuple[str, Solution]] = []  # (the start, the solve from it)
     out_of_budget = ""
-    for approach in (_continued, _raised):
+    free = bool(problem.options.free_joints.any())
+    crouch = free and problem.options.lock_knee == "none"  # a crouch bends both knees
+    approaches: list[Callable[[GaitProblem, int], _Start | None]] = [
+        *([_continued] if problem.biped.extra_links else []),
+        *([_raised] if free else []),
+        *(partial(_crouched, height=h) for h in (CROUCH_HEIGHTS if crouch else ())),
+    ]
+    for approach in approaches:
         if spent >= maxiter:
             out_of_budget = "; no budget was left for the other starts"
             break
@@ -685,11 +712,12 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         if start is None:
             continue
         what, simpler, x = start
-        spent += simpler.info.iterations
-        solved.append(simpler)
-        if spent >= maxiter:
-            out_of_budget = f"; the budget ran out in the solve of {what}"
-            break
+        if simpler is not None:
+            spent += simpler.info.iterations
+            solved.append(simpler)
+            if spent >= maxiter:
+                out_of_budget = f"; the budget ran out in the solve of {what}"
+                break
         first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
         spent += first.info.iterations
         solved.append(first)
@@ -698,10 +726,10 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
             best = first
     note = f"; solved from the initial guess (J = {guess.J:.6g})"
     for what, first in ends:
-        note += f" and from near the optimum of {what} (J = {first.J:.6g}"
+        note += f" and from {what} (J = {first.J:.6g}"
         note += "" if first.info.success else ", not converged"
         note += ", kept, the lowest)" if first is best else ")"
-    counts = "iterations from the guess, then of each start and from its end"
+    counts = "iterations from the guess, then of each start (a simpler solve's, then from its end)"
     return _combined(best, solved, f"{note}{out_of_budget}; {counts}")
 
 
@@ -989,7 +1017,7 @@ def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, n
     return what, solution, x
 
 
-def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
+def _continued(problem: GaitProblem, maxiter: int) -> _Start | None:
     """Near the optimum with the biped's extra masses (a hip mass, a lumped trunk) at each
     of ``EXTRA_MASS_STEPS`` of their own in turn (:func:`_approached`), the first from the
     initial guess, in at most ``maxiter`` iterations: what it is, its runs (summed), its x.
@@ -1023,10 +1051,11 @@ def _continued(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.nd
     assert solution is not None and x is not None  # EXTRA_MASS_STEPS is not empty
     steps = " then ".join(f"{f:g}" for f in done)
     info = replace(solution.info, iterations=iterations, seconds=seconds)
-    return f"the model with its extra masses times {steps}", replace(solution, info=info), x
+    what = f"near the optimum of the model with its extra masses times {steps}"
+    return what, replace(solution, info=info), x
 
 
-def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarray] | None:
+def _raised(problem: GaitProblem, maxiter: int) -> _Start | None:
     """Near the optimum with each weight of zero (a free torque, ``GaitOptions.free_joints``)
     raised to the mean of the others, from the initial guess (:func:`_approached`), in at
     most ``maxiter`` iterations: what it is, its run, its x. None if no weight is zero or
@@ -1045,8 +1074,19 @@ def _raised(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, np.ndarr
     options = replace(opt, weights=raised, continuous_clearance=False)
     weighted = GaitProblem(problem.biped, options)
     solution = _approached(weighted, weighted.initial_guess(), maxiter)
-    what = f"the weights {' '.join(f'{v:g}' for v in raised)}"
+    what = f"near the optimum of the weights {' '.join(f'{v:g}' for v in raised)}"
     return what, solution, solution.x
+
+
+def _crouched(problem: GaitProblem, maxiter: int, height: float) -> _Start:
+    """The initial guess crouched to a hip ``height`` [-] of its straight-legged height
+    (:meth:`~pinbiped.problem.GaitProblem.initial_guess`): what it is, no solve, its x."""
+    del maxiter  # a start without a solve of its own
+    return (
+        f"the initial guess crouched to {height:g} of its hip height",
+        None,
+        (problem.initial_guess(height)),
+    )
 
 
 def _approached(problem: GaitProblem, x0: np.ndarray, maxiter: int) -> Solution:

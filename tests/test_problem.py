@@ -148,3 +148,44 @@ def test_parameterisation_keeps_the_linear_conditions(case) -> None:
         np.testing.assert_allclose(knots[:, :, 3], knots[:, :, 2], atol=1e-12)
     a, _ = problem.knee_flexion()
     assert a.shape[1] == problem.n_x and np.all(np.abs(a).max(axis=1) > 0)
+
+
+@pytest.mark.parametrize("height", [1.0, 0.9, 0.7])
+def test_a_crouched_guess_stands_on_both_feet_at_the_hip_height_asked(height: float) -> None:
+    """With the stance foot at the origin, the swing foot is at the step behind it after
+    the exchange (t = 0) and at the target at touchdown (t = T), the hip midway at ``height``
+    times the straight-legged height over the ground, the knees flexed as the knee rows
+    allow (link by link, x = L sin θ, y = L cos θ; the human's shank and thigh differ in
+    length), on a slope."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    problem = GaitProblem(
+        Biped(biped_urdf(robot_table("human")), "human"), GaitOptions(step_length=0.6, slope=0.1)
+    )
+    lengths = np.array([link.length for link in problem.biped.links])
+    knots = problem.knots(problem.initial_guess(height))
+    half, leg = 0.3, lengths[0] + lengths[1]
+    up = height * np.sqrt(leg**2 - half**2) * problem.normal
+    for theta, side in ((knots[0, 0], -1.0), (knots[-1, 0], 1.0)):
+        points = np.cumsum(lengths * np.array([np.sin(theta), np.cos(theta)]), axis=1)
+        np.testing.assert_allclose(points[:, 1], side * problem.target / 2 + up, atol=1e-12)
+        np.testing.assert_allclose(points[:, 3], side * problem.target, atol=1e-12)
+        flexion = np.array([theta[1] - theta[0], theta[2] - theta[3]])
+        if height == 1.0:
+            np.testing.assert_allclose(flexion, 0.0, atol=1e-12)
+        else:
+            assert np.all(flexion < -0.1)
+    a, b = problem.knee_flexion()
+    assert np.all(a @ problem.initial_guess(height) <= b + 1e-12)
+
+
+@pytest.mark.parametrize(("height", "lock"), [(0.0, "none"), (1.2, "none"), (0.9, "stance")])
+def test_a_crouched_guess_refuses_a_height_out_of_range_or_a_locked_knee(
+    biped: Biped, height: float, lock: str
+) -> None:
+    from pinbiped.errors import InputError
+
+    problem = GaitProblem(biped, GaitOptions(lock_knee=lock))
+    with pytest.raises(InputError, match="crouched guess"):
+        problem.initial_guess(height)

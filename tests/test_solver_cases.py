@@ -56,10 +56,14 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
     if problem.options.free_joints.any():
+        # The guess's solve, the raised weights' and the solve from its end, then the two
+        # crouched guesses' (CROUCH_HEIGHTS): 125, 22, 110, 152, 220 on Table 1's 1 1 1 0.
         default = solve_problem(problem)
         assert "from near the optimum of the weights 1 1 1 1" in default.info.message
         assert abs(default.J - expected) <= 1e-9 * expected
-        assert default.info.iterations <= 2 * bound
+        counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
+        assert len(counts) == 5 and sum(counts) == default.info.iterations
+        assert sum(counts[:3]) <= 2 * bound
 
 
 def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
@@ -211,7 +215,27 @@ def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> No
     assert abs(default.J - 0.01635995822) <= 1e-8 and guess.J > 3.0 * default.J
     assert "from near the optimum of the weights 1 1 1 1" in default.info.message
     counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
-    assert len(counts) == 3 and sum(counts) == default.info.iterations
+    assert len(counts) == 5 and sum(counts) == default.info.iterations  # 2 crouched guesses
+
+
+def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
+    """The lumped Bolt with a free stance ankle torque: from the initial guess, continued
+    in its trunk mass and from raised weights J = 2.796e-4; from the guess crouched to 0.9
+    of its hip height 1.819e-4 (the stance shank leant ~59° forward on bent knees), the
+    lowest --restarts 4 finds (benchmarks/bench_starts.py), which the default keeps."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    biped = Biped(biped_urdf(robot_table("bolt", "lump")), "bolt_lump")
+    problem = GaitProblem(biped, GaitOptions(period=0.4, step_length=0.156, weights=(0, 1, 1, 1)))
+    default = solve_problem(problem)
+    assert default.info.success and abs(default.J - 1.819221341e-4) <= 1e-8 * default.J
+    message = default.info.message
+    crouched = "from the initial guess crouched to 0.9 of its hip height (J = 0.000181922, kept"
+    assert crouched in message and "crouched to 0.7 of its hip height" in message
+    counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
+    assert len(counts) == 7 and sum(counts) == default.info.iterations
+    assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
 
 
 def test_no_gait_crouches_through_the_ground(hip5_biped: Biped) -> None:
@@ -258,7 +282,9 @@ def test_a_finer_solve_keeps_the_ground_rows_its_start_needed(hip5_biped: Biped)
     assert sol.info.success and sol.problem.options.ground_rows
     assert "started from the optimum of one subsection, with the ground rows" in sol.info.message
     assert "solved with the ground rows, as" not in sol.info.message  # no solve without them
-    assert sol.info.iterations <= 1300 and abs(sol.J - 0.002698555) < 1e-8
+    # 1638 here: 1414 of them the one-subsection solve's from its five starts (the guess,
+    # the continuation in the mass, the raised weights and two crouched guesses)
+    assert sol.info.iterations <= 1700 and abs(sol.J - 0.002698555) < 1e-8
     assert sol.problem.lowest_ground_point(sol.x)[1] > 0.2
 
 
