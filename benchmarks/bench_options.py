@@ -159,12 +159,21 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"gaits solved with the ground rows (a knee or the hip below the ground without them): "
         f"{', '.join(grounded) or 'none'} ({len(grounded)} of {len(solved)}); the lowest knee or "
-        f"hip of any gait: {min(r['lowest_point'] for r in solved):.3g} m above the ground"
+        f"hip of any gait: {_height(min(r['lowest_point'] for r in solved))}"
     )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
     return 1 if failed else 0
+
+
+def _height(low: float) -> str:
+    """A height over the ground [m] in words: on it within the solver's constraint tolerance."""
+    from pinbiped.solver import CONSTRAINT_TOL
+
+    if abs(low) <= CONSTRAINT_TOL:
+        return f"on the ground (a ground row holds it there, to {CONSTRAINT_TOL:g} m)"
+    return f"{abs(low):.3g} m {'above' if low > 0 else 'below'} the ground"
 
 
 if __name__ == "__main__":

@@ -348,6 +348,35 @@ def _forward_warnings(verification: dict, problem: dict) -> list[str]:
     return out
 
 
+def _contact_warnings(ground: dict, problem: dict) -> list[str]:
+    """A line if the gait needs a contact the ground cannot make (gait.json's ``ground``,
+    over its samples)."""
+    if not ground or ground.get("feasible", True):
+        return []
+    needs = []
+    if ground["min_normal_force"] < 0:
+        needs.append(
+            f"the stance foot pulled down (normal force to {ground['min_normal_force']:.4g} N)"
+        )
+    if ground["impulse_normal"] < 0:
+        needs.append(
+            f"an impact impulse pulling the new stance toe ({ground['impulse_normal']:.3g} N s)"
+        )
+    if ground["stance_foot_lift_off_speed"] < 0:
+        speed = -ground["stance_foot_lift_off_speed"]
+        needs.append(
+            f"the old stance foot driven into the ground after the impact ({speed:.3g} m/s)"
+        )
+    return [
+        f"warning: the ground cannot make this gait's contact: it needs {'; '.join(needs)} "
+        + (
+            "(--friction holds the contact at the check times only)"
+            if problem.get("friction") is not None
+            else "(the paper's problem has no contact constraints; --friction MU adds them)"
+        )
+    ]
+
+
 def _summary(gait: Gait, path: Path) -> str:
     s, p = gait.solver, gait.problem
     verdict = "converged" if s.success else "NOT converged"
@@ -366,6 +395,7 @@ def _summary(gait: Gait, path: Path) -> str:
         f"{s.seconds:.2f} s; constraint violation {s.constraint_violation:.1e}, "
         f"optimality {s.optimality:.1e}",
         *_physical_lines(gait.physical),
+        *_contact_warnings(gait.ground, p),
     ]
     v = gait.verification
     if v:

@@ -198,3 +198,22 @@ def test_forward_warnings_say_only_what_was_measured() -> None:
     off = {"clearance": False}
     lines = _forward_warnings({"touchdown_time_error": None, "forward_min_toe_height": -1e-3}, off)
     assert "does not touch down by 1.5 T" in lines[0] and "clearance is off" in lines[1]
+
+
+def test_a_contact_the_ground_cannot_make_is_a_warning_with_its_numbers(biped: Biped) -> None:
+    """The benchmark's gait needs none (gait.json's ``ground`` of a real solve); a pulled
+    foot, a pulling impulse or an old stance foot driven into the ground each say so, with
+    the number, and what adds the constraints (or that --friction holds them at the check
+    times only)."""
+    from pinbiped.optimize import _contact_warnings
+
+    gait = solve_problem(GaitProblem(biped, GaitOptions())).gait(verify=False)
+    assert gait.ground["feasible"] and _contact_warnings(gait.ground, gait.problem) == []
+    pulled = {**gait.ground, "min_normal_force": -104.73, "feasible": False}
+    (line,) = _contact_warnings(pulled, gait.problem)
+    assert "stance foot pulled down (normal force to -104.7 N)" in line
+    assert "impulse" not in line and "--friction MU adds them" in line
+    both = {**pulled, "impulse_normal": -0.0038, "stance_foot_lift_off_speed": -0.0047}
+    (line,) = _contact_warnings(both, {**gait.problem, "friction": 0.8})
+    assert "(-0.0038 N s)" in line and "into the ground after the impact (0.0047 m/s)" in line
+    assert line.endswith("(--friction holds the contact at the check times only)")
