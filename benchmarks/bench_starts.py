@@ -9,8 +9,11 @@ default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work), 
 worker process: the
 default solve (the CLI's: default start, default iteration limit), the solve from the
 initial guess alone
-(``solve_problem(problem, problem.initial_guess())``), and ``solve_best`` with K seeded
-random restarts besides the default start (the lowest J of them all is the lowest known).
+(``solve_problem(problem, problem.initial_guess())``), ``solve_best`` with K seeded
+random restarts besides the default start, and, with both knees free, the guess crouched
+to each of ``CROUCHES`` of its hip height (``problem.initial_guess(height)``; the
+default solve starts from two of them where a joint torque is free): the lowest objective
+of them all is the lowest known.
 Prints one row per case (the minimised objective, J for the torque, and iterations of each)
 and how many cases each reaches the lowest known on (within 1e-7 relative); exits 1 if the
 default misses one.
@@ -56,6 +59,7 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "human_lump work": ("human_lump", {"period": 0.6, "step_length": 0.6, "objective": "work"}),
 }
 SAME = 1e-7  # relative: the same optimum
+CROUCHES = (0.95, 0.85, 0.8)  # hip heights of the crouched starts, of the straight-legged
 
 
 def run(job: tuple[str, int]) -> dict[str, Any]:
@@ -76,8 +80,14 @@ def run(job: tuple[str, int]) -> dict[str, Any]:
         urdf = Path(tmp) / f"{model}.urdf"
         urdf.write_text(biped.urdf_xml)
         best, _ = solve_best(problem, str(urdf), restarts)
-    solved = [s for s in (default, guess, best) if s.info.success]
+    crouched = [
+        solve_problem(problem, problem.initial_guess(h))
+        for h in (CROUCHES if problem.options.lock_knee == "none" else ())
+    ]
+    solved = [s for s in (default, guess, best, *crouched) if s.info.success]
     lowest = min(s.objective for s in solved) if solved else float("nan")
+    converged = [s for s in crouched if s.info.success]
+    low = min(converged, key=lambda s: s.objective) if converged else None
     return {
         "case": name,
         "lowest": lowest,
@@ -85,6 +95,7 @@ def run(job: tuple[str, int]) -> dict[str, Any]:
             key: (s.objective, s.info.iterations, s.info.success)
             for key, s in (("default", default), ("guess", guess), ("restarts", best))
         },
+        "crouched": None if low is None else low.objective,
     }
 
 
@@ -100,8 +111,12 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     todo = [(name, args.restarts) for name in CASES if args.only in name]
     print(f"# {cpu()}, {multiprocessing.cpu_count()} cores, {len(todo)} cases")
-    print(f"| case | lowest | default (its) | guess (its) | --restarts {args.restarts} |")
-    print("|---|---|---|---|---|")
+    heights = "/".join(f"{h:g}" for h in CROUCHES)
+    print(
+        f"| case | lowest | default (its) | guess (its) | --restarts {args.restarts} | "
+        f"crouched {heights} (lowest) |"
+    )
+    print("|---|---|---|---|---|---|")
     rows = []
     with multiprocessing.get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
         for row in pool.imap(run, todo):
@@ -111,9 +126,10 @@ def main(argv: list[str] | None = None) -> int:
                 j, its, ok = row[key]
                 mark = "" if _reaches(row[key], row["lowest"]) else " (higher)"
                 cells.append(f"{j:.10g} ({its}){mark}" if ok else f"not converged ({its})")
+            crouched = "-" if row["crouched"] is None else f"{row['crouched']:.10g}"
             print(
                 f"| {row['case']} | {row['lowest']:.10g} | {cells[0]} | {cells[1]} | "
-                f"{row['restarts'][0]:.10g} |",
+                f"{row['restarts'][0]:.10g} | {crouched} |",
                 flush=True,
             )
     counts = {k: sum(_reaches(r[k], r["lowest"]) for r in rows) for k in ("default", "guess")}
