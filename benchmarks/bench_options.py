@@ -9,7 +9,7 @@ example-robot-data's human and Bolt with the trunk dropped or lumped):
 periods 0.4-1.3 s, step lengths 0.2-0.7 of the leg length, slopes ±10°,
 1-4 segments, weights with zeros, every knee lock, a free period, the three
 objectives. Prints one row per case, the iteration statistics (overall,
-per model, per objective) and which cases needed the ground rows
+of the solves from one start, per model, per objective) and which cases needed the ground rows
 (``GaitOptions.ground_rows``); exits 1 if a case does not converge. Two runs' ``--json``
 (before and after a solver change) are compared case by case by compare_options.py.
 """
@@ -115,7 +115,26 @@ def run(case: tuple[str, str, dict[str, Any]]) -> dict[str, Any]:
         "violation": sol.info.constraint_violation,
         "ground_rows": sol.problem.options.ground_rows,
         "lowest_point": sol.problem.lowest_ground_point(sol.x)[1],
+        "one_start": _one_start(problem),
     }
+
+
+def _one_start(problem: Any) -> bool:
+    """Whether the default solve is one solve from the initial guess: no extra masses, no
+    free torque (their other starts), the torque objective at a fixed period on one
+    subsection with the clearance at the check times (the others start from a simpler
+    problem's optimum, solved first and counted)."""
+    from pinbiped.continuous import needed
+
+    opt = problem.options
+    return not (
+        problem.biped.extra_links
+        or opt.free_joints.any()
+        or opt.objective != "torque"
+        or opt.period_bounds is not None
+        or opt.segments > 1
+        or needed(problem)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -149,6 +168,15 @@ def main(argv: list[str] | None = None) -> int:
         f"{np.percentile(its, 90):.0f}, max {its.max()} ({solved[int(its.argmax())]['case']}); "
         f"over 150: {int((its > 150).sum())} of {len(its)}; not converged: {failed or 'none'}"
     )
+    single = [r for r in solved if r["one_start"]]
+    if single:
+        one = np.array([r["iterations"] for r in single])
+        print(
+            f"iterations of the solves from one start (no extra masses, no free torque, the "
+            f"torque objective at a fixed period on one subsection): median {np.median(one):.0f},"
+            f" max {one.max()} ({single[int(one.argmax())]['case']}); over 150: "
+            f"{int((one > 150).sum())} of {len(one)}"
+        )
     for key, what in (("model", "model"), ("objective_name", "objective")):
         groups: dict[str, list[int]] = {}
         for r in solved:
