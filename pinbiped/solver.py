@@ -721,7 +721,7 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
         spent += first.info.iterations
         solved.append(first)
-        ends.append((what, first))
+        ends.append((what if simpler is None else f"near the optimum of {what}", first))
         if improves(*_kept(first), *_kept(best)):
             best = first
     note = f"; solved from the initial guess (J = {guess.J:.6g})"
@@ -1051,7 +1051,7 @@ def _continued(problem: GaitProblem, maxiter: int) -> _Start | None:
     assert solution is not None and x is not None  # EXTRA_MASS_STEPS is not empty
     steps = " then ".join(f"{f:g}" for f in done)
     info = replace(solution.info, iterations=iterations, seconds=seconds)
-    what = f"near the optimum of the model with its extra masses times {steps}"
+    what = f"the model with its extra masses times {steps}"
     return what, replace(solution, info=info), x
 
 
@@ -1074,7 +1074,7 @@ def _raised(problem: GaitProblem, maxiter: int) -> _Start | None:
     options = replace(opt, weights=raised, continuous_clearance=False)
     weighted = GaitProblem(problem.biped, options)
     solution = _approached(weighted, weighted.initial_guess(), maxiter)
-    what = f"near the optimum of the weights {' '.join(f'{v:g}' for v in raised)}"
+    what = f"the weights {' '.join(f'{v:g}' for v in raised)}"
     return what, solution, solution.x
 
 
@@ -1082,11 +1082,8 @@ def _crouched(problem: GaitProblem, maxiter: int, height: float) -> _Start:
     """The initial guess crouched to a hip ``height`` [-] of its straight-legged height
     (:meth:`~pinbiped.problem.GaitProblem.initial_guess`): what it is, no solve, its x."""
     del maxiter  # a start without a solve of its own
-    return (
-        f"the initial guess crouched to {height:g} of its hip height",
-        None,
-        (problem.initial_guess(height)),
-    )
+    what = f"the initial guess crouched to {height:g} of its hip height"
+    return what, None, problem.initial_guess(height)
 
 
 def _approached(problem: GaitProblem, x0: np.ndarray, maxiter: int) -> Solution:
