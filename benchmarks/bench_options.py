@@ -173,7 +173,8 @@ def main(argv: list[str] | None = None) -> int:
         one = np.array([r["iterations"] for r in single])
         print(
             f"iterations of the solves from one start (no extra masses, no free torque, the "
-            f"torque objective at a fixed period on one subsection): median {np.median(one):.0f},"
+            f"torque objective at a fixed period on one subsection, the clearance at the check "
+            f"times): median {np.median(one):.0f},"
             f" max {one.max()} ({single[int(one.argmax())]['case']}); over 150: "
             f"{int((one > 150).sum())} of {len(one)}"
         )

@@ -11,9 +11,9 @@ default solve (the CLI's: default start, default iteration limit), the solve fro
 initial guess alone
 (``solve_problem(problem, problem.initial_guess())``), ``solve_best`` with K seeded
 random restarts besides the default start, and, with both knees free, the guess crouched
-to each of ``CROUCHES`` of its hip height (``problem.initial_guess(height)``; the
-default solve starts from two of them where a joint torque is free): the lowest objective
-of them all is the lowest known.
+to each of ``CROUCHES`` of its hip height (``problem.initial_guess(height)``; other
+heights than the default solve's own crouched starts, 0.9 and 0.7, which it tries where a
+joint torque is free): the lowest objective of them all is the lowest known.
 Prints one row per case (the minimised objective, J for the torque, and iterations of each)
 and how many cases each reaches the lowest known on (within 1e-7 relative); exits 1 if the
 default misses one.

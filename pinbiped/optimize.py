@@ -27,6 +27,7 @@ from .cli import (
     report,
     tolerances,
 )
+from .continuous import ROW_TOL
 from .errors import ExecutorError, InputError, PinbipedError, SolverError
 from .files import replacing
 from .gait import Gait
@@ -348,32 +349,38 @@ def _forward_warnings(verification: dict, problem: dict) -> list[str]:
     return out
 
 
-def _contact_warnings(ground: dict, problem: dict) -> list[str]:
-    """A line if the gait needs a contact the ground cannot make (gait.json's ``ground``,
-    over its samples)."""
+def _contact_warnings(gait: Gait) -> list[str]:
+    """A line if the gait needs a contact the ground cannot make (gait.json's ``ground``, over
+    its samples), beyond ``ROW_TOL`` of the step's scale: its largest ground reaction [N], that
+    times T [N s], the step length over T [m/s]."""
+    ground, p = gait.ground, gait.problem
     if not ground or ground.get("feasible", True):
         return []
+    force = float(np.abs(gait.samples["ground_reaction"]).max())
+    speed = p["step_length"] / p["period"]
     needs = []
-    if ground["min_normal_force"] < 0:
+    if ground["min_normal_force"] < -ROW_TOL * force:
         needs.append(
             f"the stance foot pulled down (normal force to {ground['min_normal_force']:.4g} N)"
         )
-    if ground["impulse_normal"] < 0:
+    if ground["impulse_normal"] < -ROW_TOL * force * p["period"]:
         needs.append(
             f"an impact impulse pulling the new stance toe ({ground['impulse_normal']:.3g} N s)"
         )
-    if ground["stance_foot_lift_off_speed"] < 0:
-        speed = -ground["stance_foot_lift_off_speed"]
+    if ground["stance_foot_lift_off_speed"] < -ROW_TOL * speed:
+        lift = -ground["stance_foot_lift_off_speed"]
         needs.append(
-            f"the old stance foot driven into the ground after the impact ({speed:.3g} m/s)"
+            f"the old stance foot driven into the ground after the impact ({lift:.3g} m/s)"
         )
+    if not needs:
+        return []
+    why = (
+        "(the friction rows of --friction did not hold it)"
+        if p.get("friction") is not None
+        else "(the paper's problem has no contact constraints; --friction MU adds them)"
+    )
     return [
-        f"warning: the ground cannot make this gait's contact: it needs {'; '.join(needs)} "
-        + (
-            "(--friction holds the contact at the check times only)"
-            if problem.get("friction") is not None
-            else "(the paper's problem has no contact constraints; --friction MU adds them)"
-        )
+        f"warning: the ground cannot make this gait's contact: it needs {'; '.join(needs)} {why}"
     ]
 
 
@@ -395,7 +402,7 @@ def _summary(gait: Gait, path: Path) -> str:
         f"{s.seconds:.2f} s; constraint violation {s.constraint_violation:.1e}, "
         f"optimality {s.optimality:.1e}",
         *_physical_lines(gait.physical),
-        *_contact_warnings(gait.ground, p),
+        *_contact_warnings(gait),
     ]
     v = gait.verification
     if v:

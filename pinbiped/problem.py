@@ -770,6 +770,10 @@ class GaitProblem:
                 straight-legged height [-], in (0, 1]: 1, straight legs (the default);
                 below 1, a crouch with the knees flexed the way the knee rows allow
                 (the shank and thigh of each leg by the law of cosines; knees not locked).
+
+        Raises:
+            InputError: a height out of (0, 1], a crouch with a knee locked, or a step
+                longer than the legs reach.
         """
         if not 0.0 < height <= 1.0:
             raise InputError(f"a crouched guess's hip height must be in (0, 1], not {height}")
@@ -808,7 +812,10 @@ class GaitProblem:
 
 def _bent(reach: float, shank: float, thigh: float) -> tuple[float, float]:
     """The angles [rad] between a leg's foot-to-hip line and its shank, and its thigh,
-    with the foot and the hip ``reach`` [m] apart (law of cosines; straight if out of reach)."""
+    with the foot and the hip ``reach`` [m] apart (law of cosines; straight if out of reach,
+    folded if nearer than the links' difference)."""
     cos_shank = (shank**2 + reach**2 - thigh**2) / (2 * shank * reach)
     cos_thigh = (thigh**2 + reach**2 - shank**2) / (2 * thigh * reach)
-    return float(np.arccos(min(cos_shank, 1.0))), float(np.arccos(min(cos_thigh, 1.0)))
+    return float(np.arccos(np.clip(cos_shank, -1.0, 1.0))), float(
+        np.arccos(np.clip(cos_thigh, -1.0, 1.0))
+    )

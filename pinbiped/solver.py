@@ -729,7 +729,10 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         note += f" and from {what} (J = {first.J:.6g}"
         note += "" if first.info.success else ", not converged"
         note += ", kept, the lowest)" if first is best else ")"
-    counts = "iterations from the guess, then of each start (a simpler solve's, then from its end)"
+    counts = (
+        "iterations from the guess, then of each other start in turn: the solve of its simpler "
+        "problem (none for a crouched guess), then the solve from it"
+    )
     return _combined(best, solved, f"{note}{out_of_budget}; {counts}")
 
 
@@ -748,7 +751,8 @@ def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
 
 def _has_other_starts(problem: GaitProblem) -> bool:
     """Whether the problem is solved from other starts than the initial guess too (by
-    continuation in the biped's extra masses, from raised weights, :func:`_solve_from_starts`):
+    continuation in the biped's extra masses, from raised weights and crouched guesses,
+    :func:`_solve_from_starts`):
     a torque objective at a fixed period on one subsection (the other default starts lead
     there), without physical limits."""
     opt = problem.options

@@ -203,17 +203,29 @@ def test_forward_warnings_say_only_what_was_measured() -> None:
 def test_a_contact_the_ground_cannot_make_is_a_warning_with_its_numbers(biped: Biped) -> None:
     """The benchmark's gait needs none (gait.json's ``ground`` of a real solve); a pulled
     foot, a pulling impulse or an old stance foot driven into the ground each say so, with
-    the number, and what adds the constraints (or that --friction holds them at the check
-    times only)."""
+    the number, and what adds the constraints (or that --friction's rows did not hold it);
+    a shortfall at rounding level (below ROW_TOL of the step's scale) is none."""
+    from dataclasses import replace
+
     from pinbiped.optimize import _contact_warnings
 
     gait = solve_problem(GaitProblem(biped, GaitOptions())).gait(verify=False)
-    assert gait.ground["feasible"] and _contact_warnings(gait.ground, gait.problem) == []
+    assert gait.ground["feasible"] and _contact_warnings(gait) == []
     pulled = {**gait.ground, "min_normal_force": -104.73, "feasible": False}
-    (line,) = _contact_warnings(pulled, gait.problem)
+    (line,) = _contact_warnings(replace(gait, ground=pulled))
     assert "stance foot pulled down (normal force to -104.7 N)" in line
     assert "impulse" not in line and "--friction MU adds them" in line
     both = {**pulled, "impulse_normal": -0.0038, "stance_foot_lift_off_speed": -0.0047}
-    (line,) = _contact_warnings(both, {**gait.problem, "friction": 0.8})
+    (line,) = _contact_warnings(
+        replace(gait, ground=both, problem={**gait.problem, "friction": 0.8})
+    )
     assert "(-0.0038 N s)" in line and "into the ground after the impact (0.0047 m/s)" in line
-    assert line.endswith("(--friction holds the contact at the check times only)")
+    assert line.endswith("(the friction rows of --friction did not hold it)")
+    rounding = {
+        **gait.ground,
+        "min_normal_force": -1e-9,
+        "impulse_normal": -1e-12,
+        "stance_foot_lift_off_speed": -1e-10,
+        "feasible": False,
+    }
+    assert _contact_warnings(replace(gait, ground=rounding)) == []

@@ -189,3 +189,17 @@ def test_a_crouched_guess_refuses_a_height_out_of_range_or_a_locked_knee(
     problem = GaitProblem(biped, GaitOptions(lock_knee=lock))
     with pytest.raises(InputError, match="crouched guess"):
         problem.initial_guess(height)
+
+
+def test_a_crouch_lower_than_the_legs_fold_is_folded_not_nan() -> None:
+    """The human's shank and thigh differ by 0.078 m: with the hip nearer the foot than that,
+    the law of cosines has no triangle, and the leg is folded (not NaN)."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    problem = GaitProblem(
+        Biped(biped_urdf(robot_table("human")), "human"), GaitOptions(step_length=0.1)
+    )
+    theta = problem.knots(problem.initial_guess(0.05))[-1, 0]
+    assert np.all(np.isfinite(theta))
+    np.testing.assert_allclose(theta[0] - theta[1], np.pi, atol=1e-12)  # the stance knee shut

@@ -48,7 +48,7 @@ def test_cases_that_crawled_converge_in_few_iterations(
     request: pytest.FixtureRequest, case: tuple
 ) -> None:
     """One solve from the initial guess (a zero weight's default solve is from raised
-    weights too: Table 1's weights 1 1 1 0 end at the same J, 245 iterations in all)."""
+    weights and crouched guesses too: Table 1's weights 1 1 1 0 end at the same J)."""
     model, options, expected, bound = case
     problem = GaitProblem(request.getfixturevalue(model), GaitOptions(**options))
     sol = solve_problem(problem, problem.initial_guess())
@@ -63,7 +63,7 @@ def test_cases_that_crawled_converge_in_few_iterations(
         assert abs(default.J - expected) <= 1e-9 * expected
         counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
         assert len(counts) == 5 and sum(counts) == default.info.iterations
-        assert sum(counts[:3]) <= 2 * bound
+        assert sum(counts[:3]) <= 2 * bound and max(counts[3:]) <= 2 * bound
 
 
 def test_a_free_period_reaches_the_lowest_known_optimum(biped: Biped) -> None:
