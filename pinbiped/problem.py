@@ -814,8 +814,8 @@ def _bent(reach: float, shank: float, thigh: float) -> tuple[float, float]:
     """The angles [rad] between a leg's foot-to-hip line and its shank, and its thigh,
     with the foot and the hip ``reach`` [m] apart (law of cosines; straight if out of reach,
     folded if nearer than the links' difference)."""
-    cos_shank = (shank**2 + reach**2 - thigh**2) / (2 * shank * reach)
-    cos_thigh = (thigh**2 + reach**2 - shank**2) / (2 * thigh * reach)
-    return float(np.arccos(np.clip(cos_shank, -1.0, 1.0))), float(
-        np.arccos(np.clip(cos_thigh, -1.0, 1.0))
-    )
+
+    def angle(near: float, far: float) -> float:  # between the line and the link ``near``
+        return float(np.arccos(np.clip((near**2 + reach**2 - far**2) / (2 * near * reach), -1, 1)))
+
+    return angle(shank, thigh), angle(thigh, shank)

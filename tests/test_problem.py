@@ -150,21 +150,28 @@ def test_parameterisation_keeps_the_linear_conditions(case) -> None:
     assert a.shape[1] == problem.n_x and np.all(np.abs(a).max(axis=1) > 0)
 
 
+@pytest.fixture(scope="module")
+def human() -> Biped:
+    """example-robot-data's human, trunk dropped: its shank and thigh differ in length."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    return Biped(biped_urdf(robot_table("human")), "human")
+
+
 @pytest.mark.parametrize("height", [1.0, 0.9, 0.7])
-def test_a_crouched_guess_stands_on_both_feet_at_the_hip_height_asked(height: float) -> None:
+def test_a_crouched_guess_stands_on_both_feet_at_the_hip_height_asked(
+    human: Biped, height: float
+) -> None:
     """With the stance foot at the origin, the swing foot is at the step behind it after
     the exchange (t = 0) and at the target at touchdown (t = T), the hip midway at ``height``
     times the straight-legged height over the ground, the knees flexed as the knee rows
     allow (link by link, x = L sin θ, y = L cos θ; the human's shank and thigh differ in
     length), on a slope."""
-    from pinbiped.robots import robot_table
-    from pinbiped.urdf import biped_urdf
-
-    problem = GaitProblem(
-        Biped(biped_urdf(robot_table("human")), "human"), GaitOptions(step_length=0.6, slope=0.1)
-    )
+    problem = GaitProblem(human, GaitOptions(step_length=0.6, slope=0.1))
     lengths = np.array([link.length for link in problem.biped.links])
-    knots = problem.knots(problem.initial_guess(height))
+    x = problem.initial_guess(height)
+    knots = problem.knots(x)
     half, leg = 0.3, lengths[0] + lengths[1]
     up = height * np.sqrt(leg**2 - half**2) * problem.normal
     for theta, side in ((knots[0, 0], -1.0), (knots[-1, 0], 1.0)):
@@ -177,7 +184,7 @@ def test_a_crouched_guess_stands_on_both_feet_at_the_hip_height_asked(height: fl
         else:
             assert np.all(flexion < -0.1)
     a, b = problem.knee_flexion()
-    assert np.all(a @ problem.initial_guess(height) <= b + 1e-12)
+    assert np.all(a @ x <= b + 1e-12)
 
 
 @pytest.mark.parametrize(("height", "lock"), [(0.0, "none"), (1.2, "none"), (0.9, "stance")])
@@ -191,15 +198,10 @@ def test_a_crouched_guess_refuses_a_height_out_of_range_or_a_locked_knee(
         problem.initial_guess(height)
 
 
-def test_a_crouch_lower_than_the_legs_fold_is_folded_not_nan() -> None:
+def test_a_crouch_lower_than_the_legs_fold_is_folded_not_nan(human: Biped) -> None:
     """The human's shank and thigh differ by 0.078 m: with the hip nearer the foot than that,
     the law of cosines has no triangle, and the leg is folded (not NaN)."""
-    from pinbiped.robots import robot_table
-    from pinbiped.urdf import biped_urdf
-
-    problem = GaitProblem(
-        Biped(biped_urdf(robot_table("human")), "human"), GaitOptions(step_length=0.1)
-    )
+    problem = GaitProblem(human, GaitOptions(step_length=0.1))
     theta = problem.knots(problem.initial_guess(0.05))[-1, 0]
     assert np.all(np.isfinite(theta))
     np.testing.assert_allclose(theta[0] - theta[1], np.pi, atol=1e-12)  # the stance knee shut
