@@ -150,6 +150,17 @@ CONTINUATION_BARRIER = 1e-7
 # nearly passive gait). On the 21 cases of benchmarks/bench_starts.py with no free torque,
 # neither 0.95 nor 0.85 reached a lower J than the default.
 CROUCH_HEIGHTS = (0.9, 0.7)
+# A crouched guess is solved with the ground rows (GaitOptions.ground_rows) from the start,
+# in at most CROUCH_BUDGET iterations: its knees start near the ground, and its solve
+# without the rows often went below it (then _solve_from solves it again, from the crouch,
+# with them). On the 14 free-torque cases of benchmarks/bench_options.py the same J on all
+# 14, in 11316 iterations instead of 12632 (the lumped human's 0 1 1 1 2067 -> 1305); the
+# crouched solves then took at most 281 iterations where not cut at 300 (the rods' and
+# hip5's 1 1 1 0 at 0.9 and 0.7, which ended no lower). Two free torques (0 1 1 0, not in
+# the benchmarks) crawled from the crouches: Table 1's solve 2658 -> 1349 iterations, the
+# same J; the lumped Bolt's had spent the whole budget of 3000 in the 0.9 crouch (kept
+# J = 1.5005e-4, from the raised weights), and now ends at J = 1.3444e-6 from it in 1433.
+CROUCH_BUDGET = 300
 METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
@@ -550,7 +561,8 @@ def solve_problem(
     parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
     (not with physical limits), and a free joint torque (a zero weight, its knee not
     locked) from near the optimum with that weight raised, from the initial guess, and
-    with both knees free from the guess crouched (``CROUCH_HEIGHTS``), the lowest kept.
+    with both knees free from the guess crouched (``CROUCH_HEIGHTS``; with the ground rows,
+    at most ``CROUCH_BUDGET`` iterations each), the lowest kept.
     Iterations and seconds are the totals of all runs, that solve's
     included.
 
@@ -661,7 +673,7 @@ def _solve_fixed(
         # the simpler problem's gait went below the ground without them: so would this one
         # (hip5 with a free ankle torque on two subsections: 1562 iterations to a crouch 0.41 m
         # through the ground, then 266 with the rows, against 266 with the rows alone)
-        problem = GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
+        problem = _grounded(problem)
     first = _solve_from(problem, x0, maxiter - spent, warm_violation, spent)
     spent += first.info.iterations
     note = f"; started from where the solve of {what} ended"
@@ -691,7 +703,8 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from each other start (near the optimum of
     :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
-    :func:`_crouched`), the lowest kept. The guess first: a small budget ends where the
+    :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each),
+    the lowest kept. The guess first: a small budget ends where the
     guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
     spent, solved, best = guess.info.iterations, [guess], guess
@@ -718,7 +731,10 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
             if spent >= maxiter:
                 out_of_budget = f"; the budget ran out in the solve of {what}"
                 break
-        first = _solve_from(problem, x, maxiter - spent, warm_violation, spent)
+        target, budget = problem, maxiter - spent
+        if simpler is None:  # a crouched guess
+            target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
+        first = _solve_from(target, x, budget, warm_violation, spent)
         spent += first.info.iterations
         solved.append(first)
         ends.append((what if simpler is None else f"near the optimum of {what}", first))
@@ -779,6 +795,12 @@ def _unsolved(problem: GaitProblem, x: np.ndarray, simpler: Solution, what: str)
     return Solution(problem, x, info)
 
 
+def _grounded(problem: GaitProblem) -> GaitProblem:
+    """The problem with the stance knee, the hip and the swing knee held above the ground
+    (``GaitOptions.ground_rows``)."""
+    return GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
+
+
 def above_ground(problem: GaitProblem, x: np.ndarray) -> bool:
     """Whether x's gait has the stance knee, the hip and the swing knee above the ground at
     the check times, to ``CONSTRAINT_TOL`` (whether or not ``problem`` has the ground rows)."""
@@ -825,8 +847,7 @@ def _solve_from(
             solution.info, success=False, status=0, message=f"{message} {2 * (spent + maxiter)}"
         )
         return Solution(solution.problem, solution.x, info)
-    grounded = GaitProblem(problem.biped, replace(problem.options, ground_rows=True))
-    again = _solve_once(grounded, x0, maxiter - used, warm_violation, spent + used)
+    again = _solve_once(_grounded(problem), x0, maxiter - used, warm_violation, spent + used)
     info = replace(
         again.info,
         message=f"{again.info.message}; a solve with the ground rows, as {found} "

@@ -4,6 +4,7 @@ KKT-only convergence, and the same run in fresh processes."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from dataclasses import replace
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from pinbiped import Biped, GaitOptions, GaitProblem, solve_problem, solver
+from pinbiped.solver import CROUCH_BUDGET, CROUCH_HEIGHTS
 
 # (model fixture, options, J, iteration bound): before the exact objective Hessian these
 # took 1013 (weights) and 1374-1628 (rods at 0.65 s) iterations. A count is the path's, and
@@ -57,7 +59,7 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert sol.info.iterations <= bound
     if problem.options.free_joints.any():
         # The guess's solve, the raised weights' and the solve from its end, then the two
-        # crouched guesses' (CROUCH_HEIGHTS): 125, 22, 110, 152, 220 on Table 1's 1 1 1 0.
+        # crouched guesses' (CROUCH_HEIGHTS): 125, 22, 110, 178, 265 on Table 1's 1 1 1 0.
         default = solve_problem(problem)
         assert "from near the optimum of the weights 1 1 1 1" in default.info.message
         assert abs(default.J - expected) <= 1e-9 * expected
@@ -236,6 +238,26 @@ def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 7 and sum(counts) == default.info.iterations
     assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
+    assert default.problem.options.ground_rows  # a crouch is solved with them
+    assert max(counts[5:]) <= CROUCH_BUDGET
+
+
+def test_a_crouched_guess_that_crawls_is_cut_at_its_budget(biped: Biped) -> None:
+    """Table 1 with two free torques (weights 0 1 1 0): the solves from both crouched
+    guesses crawl towards a nearly passive gait (1115 and 794 iterations to the end, one
+    to the raised weights' optimum J = 2.4193e-4, one above it). Each is cut at
+    CROUCH_BUDGET iterations, not converged, and the default keeps the raised weights'."""
+    problem = GaitProblem(biped, GaitOptions(weights=(0.0, 1.0, 1.0, 0.0)))
+    default = solve_problem(problem)
+    assert default.info.success and abs(default.J - 2.419342647e-4) <= 1e-8 * default.J
+    message = default.info.message
+    assert "from near the optimum of the weights 1 1 1 1 (J = 0.000241934, kept" in message
+    for height in CROUCH_HEIGHTS:
+        crouch = f"crouched to {height:g} of its hip height \\(J = [^,]*, not converged"
+        assert re.search(crouch, message)
+    counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
+    assert counts[3:] == [CROUCH_BUDGET, CROUCH_BUDGET]
+    assert sum(counts) == default.info.iterations
 
 
 def test_no_gait_crouches_through_the_ground(hip5_biped: Biped) -> None:
