@@ -362,18 +362,40 @@ def _kkt_tol(fun: float) -> float:
 
 
 class _BarrierStop:
-    """trust-constr callback of an interior-point run that may stop below a barrier
-    parameter (``barrier``; None: only at a KKT point)."""
+    """trust-constr callback of an interior-point run: it stops at a KKT point, or once
+    the barrier parameter is below ``barrier`` (None: never; ``ready``). With ``polish``,
+    that is called there once, with the run's state in the problem's units, and the run
+    stops only if it returns its iterations and a KKT point (``polished``); otherwise it
+    goes on to the end, in at most ``limit`` iterations with the polish's (``cut``: it
+    stopped there)."""
 
-    def __init__(self, barrier: float | None) -> None:
-        self.barrier, self.ready = barrier, False
+    def __init__(
+        self,
+        barrier: float | None,
+        polish: Callable[[OptimizeResult], tuple[Any, int]] | None = None,
+        limit: int = MAX_ITERATIONS,
+    ) -> None:
+        self.barrier, self.polish, self.limit = barrier, polish, limit
+        self.ready = self.cut = False
+        self.polished: Any = None
+        self.spent = 0  # iterations of the polish
 
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
-        mu = intermediate_result.get("barrier_parameter")  # absent without inequalities
+        r = intermediate_result
+        mu = r.get("barrier_parameter")  # absent without inequalities
         if self.barrier is not None and mu is not None and mu < self.barrier:
-            self.ready = True  # trust-constr left the last subproblem with μ >= barrier
+            self.barrier = None  # trust-constr left the last subproblem with μ >= barrier
+            if self.polish is None:
+                self.ready = True
+                return True
+            self.polished, self.spent = self.polish(r)
+            if self.polished is not None:
+                self.ready = True
+                return True
+        if self.spent and r.nit + self.spent >= self.limit:
+            self.cut = True
             return True
-        return _converged(intermediate_result)
+        return _converged(r)
 
 
 def _trust_constr(
@@ -382,6 +404,8 @@ def _trust_constr(
     start: tuple[float, float],
     active: np.ndarray | None = None,
     handover: float | None = None,
+    polish: Callable[[OptimizeResult], tuple[Any, int]] | None = None,
+    limit: int = MAX_ITERATIONS,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
@@ -390,7 +414,7 @@ def _trust_constr(
     polish). ``handover``: stop once the barrier parameter is below it (``res.ready``;
     ``POLISH_BARRIER``: where the active set is clear for a polish).
     """
-    test = _BarrierStop(handover) if active is None else _polish_converged
+    test = _BarrierStop(handover, polish, limit) if active is None else _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
         return test(scaled.unscaled(intermediate_result))
@@ -421,6 +445,10 @@ def _trust_constr(
     res = scaled.unscaled(res)
     res.x = scaled.x(np.asarray(res.x))
     res.ready = isinstance(test, _BarrierStop) and test.ready
+    res.polished = test.polished if isinstance(test, _BarrierStop) else None
+    res.polish_iterations = test.spent if isinstance(test, _BarrierStop) else 0
+    if isinstance(test, _BarrierStop) and test.cut:
+        res.status = 0  # the budget, polish included, not a KKT point
     res.constr_violation = scaled.cons.violation(res.x)
     return res
 
@@ -506,7 +534,8 @@ def _attempt(
     begin: tuple[float, float],
     left: int,
 ) -> tuple[Any, np.ndarray | None, int]:
-    """One interior-point run, its polish, and if that fails the run again to the end.
+    """One interior-point run and its polish at the hand-over; if that fails, the run on to
+    the end (the same path as a run without the hand-over, so no iteration is repeated).
 
     Returns the final run, the confirmed active set (None if unpolished) and
     the iterations spent (at most ``left``).
@@ -514,25 +543,30 @@ def _attempt(
     # No polish for the work objectives: on a linear objective a polish on a set that
     # misses one row is unbounded, and the power rows are degenerate where p = 0.
     polish_ok = not isinstance(nlp, WorkProblem)
-    handover = POLISH_BARRIER if polish_ok else None
-    res = _trust_constr(scaled, min(left, budget), begin, handover=handover)
-    iterations = int(res.nit)
-    if not res.ready:
-        return res, None, iterations
-    # The activity s / |v| in the run's scaled objective, where s v ~ mu on the central path
-    # (in J's units it grew with J at the start: a human's inactive rows, J ~ 1e3, were
-    # taken as active, and every polish on the wrong set ran its 40 iterations). A row
-    # whose multiplier has the wrong sign for an active one (v > 0) is not guessed active.
-    multipliers = scaled.scale * np.minimum(res.v[0][cons.n_eq :], 0.0)
-    ratio = activity(cons.inequality(res.x), multipliers)
-    polish, spent = _polished(nlp, cons, res.x, ratio, left - iterations, POLISH_ROUNDS)
-    iterations += spent
-    if polish is not None:
-        return polish, polish.active, iterations
-    if left - iterations <= 0:
-        return res, None, iterations
-    res = _trust_constr(scaled, min(left - iterations, budget), begin)  # to the end, unpolished
-    return res, None, iterations + int(res.nit)
+
+    def polish(state: OptimizeResult) -> tuple[Any, int]:
+        # The activity s / |v| in the run's scaled objective, where s v ~ mu on the central
+        # path (in J's units it grew with J at the start: a human's inactive rows, J ~ 1e3,
+        # were taken as active, and every polish on the wrong set ran its 40 iterations). A
+        # row whose multiplier has the wrong sign for an active one (v > 0) is not guessed
+        # active.
+        x = scaled.x(np.asarray(state.x))
+        multipliers = scaled.scale * np.minimum(state.v[0][cons.n_eq :], 0.0)
+        ratio = activity(cons.inequality(x), multipliers)
+        return _polished(nlp, cons, x, ratio, left - int(state.nit), POLISH_ROUNDS)
+
+    res = _trust_constr(
+        scaled,
+        min(left, budget),
+        begin,
+        handover=POLISH_BARRIER if polish_ok else None,
+        polish=polish if polish_ok else None,
+        limit=left,
+    )
+    iterations = int(res.nit) + res.polish_iterations
+    if res.polished is not None:
+        return res.polished, res.polished.active, iterations
+    return res, None, iterations
 
 
 def solve_problem(
@@ -542,17 +576,18 @@ def solve_problem(
 
     A feasible ``x0`` is first polished on the rows it holds with equality.
     Then interior-point trust-constr runs in stages (``RUNS``) until one is
-    accepted (each with its polishes, and a repeat if they fail): all in
+    accepted (each with its polishes): all in
     variables that whiten the Gauss-Newton Hessian at the run's start
     (eigenvalue floor 1e-8 of the largest, then 1e-2): the first from x0 with
     a small initial barrier and a large trust radius; if it does not finish,
     on from where it stopped, whitened anew; then a milder scaling. The
     objective's Hessian is exact (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each
-    interior-point run stops once its
-    barrier is below ``POLISH_BARRIER`` and hands over to an equality-
+    interior-point run, once its
+    barrier is below ``POLISH_BARRIER``, hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
-    bias; if that set is not confirmed the run is repeated to the end.
+    bias; if that set is not confirmed the run goes on from there to the end (the polish
+    runs in trust-constr's callback, so no iteration is repeated).
     Unless ``x0`` is given, the work objectives start from the torque optimum (and from
     the initial guess, the lower kept), a free period from the optimum at its start
     period, more subsections from the optimum on one subsection, a biped with extra
