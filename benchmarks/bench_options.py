@@ -9,8 +9,8 @@ example-robot-data's human and Bolt with the trunk dropped or lumped):
 periods 0.4-1.3 s, step lengths 0.2-0.7 of the leg length, slopes ±10°,
 1-4 segments, weights with zeros, every knee lock, a free period, the three
 objectives. Prints one row per case, the iteration statistics (overall,
-of the solves from one start, per model, per objective) and which cases needed the ground rows
-(``GaitOptions.ground_rows``); exits 1 if a case does not converge. Two runs' ``--json``
+of the solves from one start, per model, per objective) and which cases were solved with the
+ground rows (``GaitOptions.ground_rows``); exits 1 if a case does not converge. Two runs' ``--json``
 (before and after a solver change) are compared case by case by compare_options.py.
 """
 
@@ -186,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"iterations per {what}, median (max): {', '.join(parts)}")
     grounded = [r["case"] for r in solved if r["ground_rows"]]
     print(
-        f"gaits solved with the ground rows (a knee or the hip below the ground without them): "
+        f"gaits solved with the ground rows (from a crouched guess, or a knee or the hip below "
+        f"the ground without them): "
         f"{', '.join(grounded) or 'none'} ({len(grounded)} of {len(solved)}); the lowest knee or "
         f"hip of any gait: {_height(min(r['lowest_point'] for r in solved))}"
     )
