@@ -118,7 +118,8 @@ class GaitOptions:
             them ends with one of those points below the ground, so every converged gait
             it returns holds them; the rows are left out until then, as few solves need
             them (a zero weight lets the biped crouch through the ground; so can a far
-            start).
+            start). A solve from a crouched guess has them from the start, and keeps them
+            where one of those points ends on the ground.
 
     Raises:
         InputError: a value out of its range (each names the field and the range).

@@ -364,10 +364,10 @@ def _kkt_tol(fun: float) -> float:
 class _BarrierStop:
     """trust-constr callback of an interior-point run: it stops at a KKT point, or once
     the barrier parameter is below ``barrier`` (None: never; ``ready``). With ``polish``,
-    that is called there once, with the run's state in the problem's units, and the run
-    stops only if it returns its iterations and a KKT point (``polished``); otherwise it
-    goes on to the end, in at most ``limit`` iterations with the polish's (``cut``: it
-    stopped there)."""
+    that is called there once with the run's state (x in the run's whitened variables,
+    J and multipliers in the problem's units), and the run stops only if it returns a
+    KKT point (``polished``; with its iterations); otherwise it goes on to the end, in at
+    most ``limit`` iterations with the polish's (``cut``: stopped there unconverged)."""
 
     def __init__(
         self,
@@ -392,10 +392,10 @@ class _BarrierStop:
             if self.polished is not None:
                 self.ready = True
                 return True
-        if self.spent and r.nit + self.spent >= self.limit:
-            self.cut = True
+        if _converged(r):
             return True
-        return _converged(r)
+        self.cut = bool(self.spent) and r.nit + self.spent >= self.limit
+        return self.cut
 
 
 def _trust_constr(
@@ -405,16 +405,21 @@ def _trust_constr(
     active: np.ndarray | None = None,
     handover: float | None = None,
     polish: Callable[[OptimizeResult], tuple[Any, int]] | None = None,
-    limit: int = MAX_ITERATIONS,
+    limit: int | None = None,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
     ``start``: the initial barrier parameter and trust radius. ``active``:
     solve with these inequalities as equalities and the others left out (a
     polish). ``handover``: stop once the barrier parameter is below it (``res.ready``;
-    ``POLISH_BARRIER``: where the active set is clear for a polish).
+    ``POLISH_BARRIER``: where the active set is clear for a polish), or with ``polish``
+    (:class:`_BarrierStop`) polish there: ``res.polished`` is its KKT point (None if it
+    confirmed no set, and the run went on), ``res.polish_iterations`` its iterations;
+    ``limit`` (default ``maxiter``) bounds them and the run's together, and a run it cut
+    has status 0 (an iteration limit, not converged).
     """
-    test = _BarrierStop(handover, polish, limit) if active is None else _polish_converged
+    bound = maxiter if limit is None else limit
+    test = _BarrierStop(handover, polish, bound) if active is None else _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
         return test(scaled.unscaled(intermediate_result))
@@ -535,7 +540,8 @@ def _attempt(
     left: int,
 ) -> tuple[Any, np.ndarray | None, int]:
     """One interior-point run and its polish at the hand-over; if that fails, the run on to
-    the end (the same path as a run without the hand-over, so no iteration is repeated).
+    the end from there (no iteration is repeated; the path is a run's without the
+    hand-over but for the lagged ∂²R/∂θ², which the polish's evaluations may leave).
 
     Returns the final run, the confirmed active set (None if unpolished) and
     the iterations spent (at most ``left``).
@@ -586,8 +592,8 @@ def solve_problem(
     barrier is below ``POLISH_BARRIER``, hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
-    bias; if that set is not confirmed the run goes on from there to the end (the polish
-    runs in trust-constr's callback, so no iteration is repeated).
+    bias; if that set is not confirmed the run goes on from there to the end or its budget
+    (the polish runs in trust-constr's callback, so no iteration is repeated).
     Unless ``x0`` is given, the work objectives start from the torque optimum (and from
     the initial guess, the lower kept), a free period from the optimum at its start
     period, more subsections from the optimum on one subsection, a biped with extra
@@ -743,7 +749,7 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
     guess alone would."""
     guess = _solve_from(problem, None, maxiter, warm_violation)
     spent, solved, best = guess.info.iterations, [guess], guess
-    ends: list[tuple[str, Solution]] = []  # (the start, the solve from it)
+    ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
     out_of_budget = ""
     free = bool(problem.options.free_joints.any())
     crouch = free and problem.options.lock_knee == "none"  # a crouch bends both knees
@@ -770,15 +776,21 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         if simpler is None:  # a crouched guess
             target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
         first = _solve_from(target, x, budget, warm_violation, spent)
+        if simpler is None and problem.lowest_ground_point(first.x)[1] > CONSTRAINT_TOL:
+            # no ground row active: a KKT point without them too, and a gait that needs
+            # none (a solve from it, more subsections or a free period, has none either)
+            first = Solution(problem, first.x, first.info)
         spent += first.info.iterations
         solved.append(first)
-        ends.append((what if simpler is None else f"near the optimum of {what}", first))
+        ends.append((what if simpler is None else f"near the optimum of {what}", first, budget))
         if improves(*_kept(first), *_kept(best)):
             best = first
     note = f"; solved from the initial guess (J = {guess.J:.6g})"
-    for what, first in ends:
+    for what, first, budget in ends:
         note += f" and from {what} (J = {first.J:.6g}"
-        note += "" if first.info.success else ", not converged"
+        if not first.info.success:
+            cut = first.info.iterations >= budget
+            note += f", not converged in its {budget} iterations" if cut else ", not converged"
         note += ", kept, the lowest)" if first is best else ")"
     counts = (
         "iterations from the guess, then of each other start in turn: the solve of its simpler "
@@ -864,7 +876,8 @@ def _solve_from(
     ground at J = 0.0041); from a far start, as a random restart's, any model can (Table 1
     from the guess with its stance shank turned by 3.1 rad: J = 0.199, the knee 0.45 m
     below).
-    The rows are left out of the other solves, so their path is the same as without them.
+    The rows are left out of the other solves (but a crouched guess's, :func:`_solve_from_starts`),
+    so their path is the same as without them.
     In every solve, on the 152 cases of benchmarks/bench_options.py, they changed the path:
     the same J on 144, higher on 7 (the lumped Bolt at 1 s 4 times, the lumped human's
     0.7 m step by 8 %), lower on 1, in as many iterations; in every solve of the 14 with a

@@ -25,8 +25,9 @@ CASES = {
     "weights 1 2 1 0.5": ("biped", {"weights": (1.0, 2.0, 1.0, 0.5)}, 0.5924164949, 150),
     "rods at 0.65 s": ("rod_biped", {"period": 0.65}, 0.08911394151, 220),
     "rods at 1.0 s": ("rod_biped", {"period": 1.0}, 0.1752836761, 150),
-    # 99 interior-point iterations to the hand-over, 223 in 8 polishes on wrong sets, then
-    # the run on to the end: 577; 674 when the run was started again for that.
+    # 99 interior-point iterations to the hand-over, 223 in 8 polishes on wrong sets, the
+    # run on to its 300, then a second run whitened anew: 577; 674 when the first run was
+    # started again after the polishes.
     "rods at a 0.7 L step": ("rod_biped", {"step_length": 0.63}, 2.343898353, 600),
     # 1125 iterations to J = 389.95 before; 331.9344 is the best known (IPOPT's too).
     "human": ("human_biped", {"period": 0.55, "step_length": 0.6}, 331.9344096, 250),
@@ -241,8 +242,25 @@ def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 7 and sum(counts) == default.info.iterations
     assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
-    assert default.problem.options.ground_rows  # a crouch is solved with them
+    assert not default.problem.options.ground_rows  # solved with them, none active
     assert max(counts[5:]) <= CROUCH_BUDGET
+
+
+def test_a_crouched_optimum_on_the_ground_keeps_the_ground_rows() -> None:
+    """The lumped human with a free stance ankle torque: from the guess crouched to 0.9 of
+    its hip height J = 53.157, 4.8 times below the other starts' 256.15, the lowest known
+    (benchmarks/bench_starts.py), its stance knee held on the ground by a ground row."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
+    options = GaitOptions(period=0.6, step_length=0.6, weights=(0.0, 1.0, 1.0, 1.0))
+    default = solve_problem(GaitProblem(biped, options))
+    assert default.info.success and abs(default.J - 53.15715507) <= 1e-8 * default.J
+    message = default.info.message
+    assert "from the initial guess crouched to 0.9 of its hip height (J = 53.1572, kept" in message
+    assert default.problem.options.ground_rows
+    assert abs(default.problem.lowest_ground_point(default.x)[1]) <= solver.CONSTRAINT_TOL
 
 
 def test_a_crouched_guess_that_crawls_is_cut_at_its_budget(biped: Biped) -> None:
@@ -256,8 +274,9 @@ def test_a_crouched_guess_that_crawls_is_cut_at_its_budget(biped: Biped) -> None
     message = default.info.message
     assert "from near the optimum of the weights 1 1 1 1 (J = 0.000241934, kept" in message
     for height in CROUCH_HEIGHTS:
-        crouch = f"crouched to {height:g} of its hip height \\(J = [^,]*, not converged"
+        crouch = f"crouched to {height:g} of its hip height \\(J = [^,]*, not converged in its"
         assert re.search(crouch, message)
+    assert f"not converged in its {CROUCH_BUDGET} iterations" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert counts[3:] == [CROUCH_BUDGET, CROUCH_BUDGET]
     assert sum(counts) == default.info.iterations
