@@ -64,6 +64,13 @@ _CONVERGED = 3  # trust-constr's status when the callback ends the run
 _OWN_STOPS = (1, 2, 4)
 POLISH_BARRIER = 1e-8  # an interior-point run hands over to a polish below this barrier
 POLISH_ROUNDS = 8  # polish runs (each changes one row, or goes on) before finishing unpolished
+# If they confirm no set, the interior-point run goes on and polishes again, in at most
+# RETRY_ROUNDS runs, at each of its next POLISH_RETRIES barrier parameters. On the 152
+# cases of benchmarks/bench_options.py the same J on all (one lower by 1.5e-8), 45989 ->
+# 45666 iterations (the lumped human's free period 763 -> 542, the rods at a 0.7 L step
+# 577 -> 508, one case 12 more); a polish run that stops once rows would join above the
+# interior point's J (rods 577 -> 430) made Bolt at a 0.2 L step take 359 instead of 145.
+POLISH_RETRIES, RETRY_ROUNDS = 3, 2
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
 POLISH_ITERATIONS = 40
@@ -364,21 +371,23 @@ def _kkt_tol(fun: float) -> float:
 class _BarrierStop:
     """trust-constr callback of an interior-point run: it stops at a KKT point, or once
     the barrier parameter is below ``barrier`` (None: never; ``ready``). With ``polish``,
-    that is called there once with the run's state (x in the run's whitened variables,
-    J and multipliers in the problem's units), and the run stops only if it returns a
-    KKT point (``polished``; with its iterations); otherwise it goes on to the end, in at
-    most ``limit`` iterations with the polish's (``cut``: stopped there unconverged)."""
+    that is called there instead, with the run's state (x in the run's whitened variables,
+    J and multipliers in the problem's units), ``POLISH_ROUNDS`` and the iterations left,
+    and the run stops only if it returns a KKT point (``polished``; with its iterations);
+    otherwise it goes on, polishes again (``RETRY_ROUNDS``) at each of its next
+    ``POLISH_RETRIES`` barrier parameters, then to the end, in at most ``limit`` iterations
+    with the polishes' (``cut``: stopped there unconverged)."""
 
     def __init__(
         self,
         barrier: float | None,
-        polish: Callable[[OptimizeResult], tuple[Any, int]] | None = None,
+        polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None = None,
         limit: int = MAX_ITERATIONS,
     ) -> None:
         self.barrier, self.polish, self.limit = barrier, polish, limit
         self.ready = self.cut = False
         self.polished: Any = None
-        self.spent = 0  # iterations of the polish
+        self.spent = self.tries = 0  # iterations of the polishes, and their attempts
 
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
         r = intermediate_result
@@ -388,10 +397,14 @@ class _BarrierStop:
             if self.polish is None:
                 self.ready = True
                 return True
-            self.polished, self.spent = self.polish(r)
+            rounds = POLISH_ROUNDS if not self.tries else RETRY_ROUNDS
+            self.polished, spent = self.polish(r, rounds, self.limit - r.nit - self.spent)
+            self.spent, self.tries = self.spent + spent, self.tries + 1
             if self.polished is not None:
                 self.ready = True
                 return True
+            if self.tries <= POLISH_RETRIES:
+                self.barrier = 0.5 * mu  # trust-constr's next barrier parameter is 0.2 mu
         if _converged(r):
             return True
         self.cut = bool(self.spent) and r.nit + self.spent >= self.limit
@@ -404,7 +417,7 @@ def _trust_constr(
     start: tuple[float, float],
     active: np.ndarray | None = None,
     handover: float | None = None,
-    polish: Callable[[OptimizeResult], tuple[Any, int]] | None = None,
+    polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None = None,
     limit: int | None = None,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
@@ -413,8 +426,8 @@ def _trust_constr(
     solve with these inequalities as equalities and the others left out (a
     polish). ``handover``: stop once the barrier parameter is below it (``res.ready``;
     ``POLISH_BARRIER``: where the active set is clear for a polish), or with ``polish``
-    (:class:`_BarrierStop`) polish there: ``res.polished`` is its KKT point (None if it
-    confirmed no set, and the run went on), ``res.polish_iterations`` its iterations;
+    (:class:`_BarrierStop`) polish there: ``res.polished`` is its KKT point (None if none
+    confirmed a set, and the run went on), ``res.polish_iterations`` their iterations;
     ``limit`` (default ``maxiter``) bounds them and the run's together, and a run it cut
     has status 0 (an iteration limit, not converged).
     """
@@ -539,9 +552,10 @@ def _attempt(
     begin: tuple[float, float],
     left: int,
 ) -> tuple[Any, np.ndarray | None, int]:
-    """One interior-point run and its polish at the hand-over; if that fails, the run on to
-    the end from there (no iteration is repeated; the path is a run's without the
-    hand-over but for the lagged ∂²R/∂θ², which the polish's evaluations may leave).
+    """One interior-point run and its polish at the hand-over; if that fails, the run on
+    from there, polished again at its next barrier parameters (:class:`_BarrierStop`), to
+    the end (no iteration is repeated; the path is a run's without the hand-over but for
+    the lagged ∂²R/∂θ², which the polishes' evaluations may leave).
 
     Returns the final run, the confirmed active set (None if unpolished) and
     the iterations spent (at most ``left``).
@@ -550,7 +564,7 @@ def _attempt(
     # misses one row is unbounded, and the power rows are degenerate where p = 0.
     polish_ok = not isinstance(nlp, WorkProblem)
 
-    def polish(state: OptimizeResult) -> tuple[Any, int]:
+    def polish(state: OptimizeResult, rounds: int, budget: int) -> tuple[Any, int]:
         # The activity s / |v| in the run's scaled objective, where s v ~ mu on the central
         # path (in J's units it grew with J at the start: a human's inactive rows, J ~ 1e3,
         # were taken as active, and every polish on the wrong set ran its 40 iterations). A
@@ -559,7 +573,7 @@ def _attempt(
         x = scaled.x(np.asarray(state.x))
         multipliers = scaled.scale * np.minimum(state.v[0][cons.n_eq :], 0.0)
         ratio = activity(cons.inequality(x), multipliers)
-        return _polished(nlp, cons, x, ratio, left - int(state.nit), POLISH_ROUNDS)
+        return _polished(nlp, cons, x, ratio, budget, rounds)
 
     res = _trust_constr(
         scaled,

@@ -26,8 +26,9 @@ CASES = {
     "rods at 0.65 s": ("rod_biped", {"period": 0.65}, 0.08911394151, 220),
     "rods at 1.0 s": ("rod_biped", {"period": 1.0}, 0.1752836761, 150),
     # 99 interior-point iterations to the hand-over, 223 in 8 polishes on wrong sets, the
-    # run on to its 300, then a second run whitened anew: 577; 674 when the first run was
-    # started again after the polishes.
+    # run on (polished again at its next 3 barrier parameters), then a second run whitened
+    # anew: 508; 674 when the first run was started again after the polishes, 577 when it
+    # went on unpolished.
     "rods at a 0.7 L step": ("rod_biped", {"step_length": 0.63}, 2.343898353, 600),
     # 1125 iterations to J = 389.95 before; 331.9344 is the best known (IPOPT's too).
     "human": ("human_biped", {"period": 0.55, "step_length": 0.6}, 331.9344096, 250),
