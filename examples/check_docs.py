@@ -145,7 +145,7 @@ def free_torque() -> dict[str, float]:
 def restarts() -> dict[str, float]:
     """Five starts (default + ``solve_best``'s 4 random ones) at T = 0.5, 0.6 s x free, stance."""
     biped = _table1()
-    runs: list[tuple[float, float, float]] = []  # relative change, J, the default's J
+    runs: list[float] = []  # relative change of J from the default's
     converged = 0
     for period in (0.5, 0.6):
         for lock in ("none", "stance"):
@@ -153,16 +153,8 @@ def restarts() -> dict[str, float]:
             _, report = solve_best(problem, str(shipped_urdf()), restarts=4)
             converged += sum(ok for _, _, ok in report)
             j0 = report[0][1]
-            runs += [((j - j0) / j0, j, j0) for _, j, _ in report[1:]]
-    runs.sort(key=lambda r: abs(r[0]))
-    worst = runs[-1]
-    return {
-        "converged": converged,
-        "agree": abs(runs[-2][0]),
-        "worst": worst[0],
-        "worst_J": worst[1],
-        "default_J": worst[2],
-    }
+            runs += [abs(j - j0) / j0 for _, j, _ in report[1:]]
+    return {"converged": converged, "worst": max(runs)}
 
 
 def free_restarts() -> dict[str, float]:
@@ -624,9 +616,7 @@ SOURCES += (
             Quote(
                 "README.md",
                 "knees free and stance knee locked: all {converged:d} converge and agree\n"
-                "with the default start's J to {agree:.0e} relative or better, except one restart "
-                "at\nT = 0.6 s with the stance knee locked, which ends {worst:.1e} relative "
-                "higher\n(J = {worst_J:.8f} against {default_J:.8f}).",
+                "with the default start's J to {worst:.0e} relative or better.",
             ),
         ),
     ),
