@@ -165,8 +165,9 @@ CROUCH_HEIGHTS = (0.9, 0.7)
 # crouched solves then took at most 281 iterations where not cut at 300 (the rods' and
 # hip5's 1 1 1 0 at 0.9 and 0.7, which ended no lower). Two free torques (0 1 1 0, not in
 # the benchmarks) crawled from the crouches: Table 1's solve 2658 -> 1349 iterations, the
-# same J; the lumped Bolt's had spent the whole budget of 3000 in the 0.9 crouch (kept
-# J = 1.5005e-4, from the raised weights), and now ends at J = 1.3444e-6 from it in 1433.
+# same J; the lumped Bolt's had spent the whole budget of 3000 in the 0.9 crouch, and now
+# keeps the raised weights' J = 1.5005e-4 in 1433 (the 0.9 crouch ends at J = 1.344e-6, not
+# confirmed at its 300 iterations, nor at 400).
 CROUCH_BUDGET = 300
 METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
