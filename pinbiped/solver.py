@@ -607,8 +607,9 @@ def solve_problem(
     barrier is below ``POLISH_BARRIER``, hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
-    bias; if that set is not confirmed the run goes on from there to the end or its budget
-    (the polish runs in trust-constr's callback, so no iteration is repeated).
+    bias; if that set is not confirmed the run goes on from there, is polished again at
+    its next ``POLISH_RETRIES`` barrier parameters, and runs to the end or its budget (the
+    polishes run in trust-constr's callback, so no iteration is repeated).
     Unless ``x0`` is given, the work objectives start from the torque optimum (and from
     the initial guess, the lower kept), a free period from the optimum at its start
     period, more subsections from the optimum on one subsection, a biped with extra
