@@ -1029,11 +1029,13 @@ def _stages(
 
 def least_violation(problem: GaitProblem, x0: np.ndarray, maxiter: int = MAX_ITERATIONS) -> Any:
     """The smallest uniform violation r of the physical rows found from x0
-    (:class:`pinbiped.elastic.ElasticProblem`), with its trust-constr run (``.x`` = (x, r))."""
+    (:class:`pinbiped.elastic.ElasticProblem`), with its last trust-constr run (``.x`` =
+    (x, r); ``.nit``: the iterations of all its runs and polishes)."""
     nlp = ElasticProblem(problem, x0)
     y0 = nlp.initial_guess()
     cons = Constraints(nlp, y0)
-    res, _, _ = _stages(nlp, cons, y0, maxiter, RUNS)
+    res, _, iterations = _stages(nlp, cons, y0, maxiter, RUNS)
+    res.nit = iterations
     return res
 
 

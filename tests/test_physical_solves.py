@@ -135,6 +135,27 @@ def test_infeasible_limit_is_reported(tmp_path: Path) -> None:
     assert r > 0.1
 
 
+def test_the_least_violation_counts_every_run(
+    biped: Biped, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """least_violation's count (which the infeasible report adds to the solve's) is that of
+    every trust-constr run it made, its polishes included, not of its last run alone."""
+    from pinbiped import solver
+
+    nits: list[int] = []
+    run = solver._trust_constr
+
+    def counted(*args: object, **kwargs: object) -> object:
+        res = run(*args, **kwargs)  # type: ignore[arg-type]
+        nits.append(int(res.nit))
+        return res
+
+    monkeypatch.setattr(solver, "_trust_constr", counted)
+    problem = GaitProblem(biped, GaitOptions(limits=torque_limits([0.5])))
+    res = solver.least_violation(problem, problem.initial_guess(), maxiter=200)
+    assert len(nits) > 1 and res.nit == sum(nits) <= 200
+
+
 @pytest.mark.parametrize(
     "args",
     [
