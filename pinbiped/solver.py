@@ -382,8 +382,8 @@ class _BarrierStop:
     def __init__(
         self,
         barrier: float | None,
-        polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None = None,
-        limit: int = MAX_ITERATIONS,
+        polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None,
+        limit: int,
     ) -> None:
         self.barrier, self.polish, self.limit = barrier, polish, limit
         self.ready = self.cut = False
@@ -433,7 +433,8 @@ def _trust_constr(
     has status 0 (an iteration limit, not converged).
     """
     bound = maxiter if limit is None else limit
-    test = _BarrierStop(handover, polish, bound) if active is None else _polish_converged
+    barrier = None if active is not None else _BarrierStop(handover, polish, bound)
+    test = barrier or _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
         return test(scaled.unscaled(intermediate_result))
@@ -463,10 +464,10 @@ def _trust_constr(
         )
     res = scaled.unscaled(res)
     res.x = scaled.x(np.asarray(res.x))
-    res.ready = isinstance(test, _BarrierStop) and test.ready
-    res.polished = test.polished if isinstance(test, _BarrierStop) else None
-    res.polish_iterations = test.spent if isinstance(test, _BarrierStop) else 0
-    if isinstance(test, _BarrierStop) and test.cut:
+    res.ready = barrier is not None and barrier.ready
+    res.polished = barrier.polished if barrier else None
+    res.polish_iterations = barrier.spent if barrier else 0
+    if barrier is not None and barrier.cut:
         res.status = 0  # the budget, polish included, not a KKT point
     res.constr_violation = scaled.cons.violation(res.x)
     return res
