@@ -220,7 +220,8 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         "--workers",
         type=int,
         default=None,
-        help="sweeps and --restarts: local worker processes (default: all cores)",
+        help="local worker processes of sweeps, --restarts and a gait's starts (extra "
+        "masses, a free torque) (default: all cores)",
     )
     p.add_argument(
         "--dask", metavar="ADDRESS", help="sweeps: a Dask scheduler to solve on (tcp://HOST:PORT)"
@@ -511,8 +512,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise InputError(f"--workers {args.workers}: more than this machine's {cores} cores")
         if not sweep and args.dask is not None:
             raise InputError("--dask is for sweeps (several periods or knee locks)")
-        if not sweep and not args.restarts and args.workers is not None:
-            raise InputError("--workers is for sweeps and --restarts; one solve runs in-process")
+        starts_workers = args.workers  # None: one per free core
         if args.workers is None:
             args.workers = os.cpu_count() or 1
         problem = GaitProblem(biped, options)
@@ -545,7 +545,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if not args.quiet:
                     print(_starts_summary(starts, solution.objective, options.objective))
             else:
-                solution = solve_problem(problem, maxiter=args.max_iterations)
+                solution = solve_problem(
+                    problem, maxiter=args.max_iterations, workers=starts_workers
+                )
             gait = solution.gait(urdf)
             path = args.out / "gait.json"
             with replacing(path) as tmp:  # renamed into place once the page is written too

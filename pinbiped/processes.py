@@ -1,18 +1,26 @@
 """Child processes that do not outlive their parent: the process pool of sweeps and
-restarts, and helper servers (the viewer's meshcat server)."""
+restarts, forked workers for the starts of one solve, and helper servers (the viewer's
+meshcat server)."""
 
 from __future__ import annotations
 
 import ctypes
+import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from collections.abc import Callable, Sequence
+from concurrent.futures import BrokenExecutor, ProcessPoolExecutor
+from typing import Any, TypeVar
 
-__all__ = ["die_with_parent", "process_pool"]
+from .errors import ExecutorError
+
+__all__ = ["die_with_parent", "forked_map", "free_cores", "process_pool"]
+
+T = TypeVar("T")
+_TASKS: Sequence[Callable[[], Any]] = ()  # forked_map's tasks, inherited by its workers
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -79,3 +87,44 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     """A local process pool whose workers leave Ctrl-C to the parent, end on the pool's
     SIGTERM and do not outlive the parent (see ``_worker_init``)."""
     return _WorkerPool(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
+
+
+def free_cores() -> int:
+    """Cores this process may fork workers onto: those it may run on (Linux), or 1 where a
+    fork is not safe or would oversubscribe: outside Linux, in a child of
+    multiprocessing (a pool worker of a sweep, of the caller's own pool or of Dask), or
+    with another Python thread running (a notebook's kernel, the caller's threads)."""
+    if not sys.platform.startswith("linux") or multiprocessing.parent_process() is not None:
+        return 1
+    if threading.active_count() > 1:
+        return 1
+    return len(os.sched_getaffinity(0))
+
+
+def _run_task(index: int) -> Any:
+    return _TASKS[index]()
+
+
+def forked_map(tasks: Sequence[Callable[[], T]], workers: int) -> list[T]:
+    """Each task's result, in order, computed on up to ``workers`` forked processes (which
+    inherit the tasks, so they need not be picklable; their results must be), or in this
+    process if ``workers`` < 2 or there is one task. Workers leave Ctrl-C to the parent
+    and die with it (:func:`process_pool`'s workers)."""
+    global _TASKS
+    if workers < 2 or len(tasks) < 2:
+        return [task() for task in tasks]
+    _TASKS = tasks
+    context = multiprocessing.get_context("fork")
+    try:
+        with _WorkerPool(
+            max_workers=min(workers, len(tasks)),
+            mp_context=context,
+            initializer=_worker_init,
+            initargs=(os.getpid(),),
+        ) as pool:
+            try:
+                return list(pool.map(_run_task, range(len(tasks))))
+            except BrokenExecutor:
+                raise ExecutorError("a worker process died (killed, or out of memory)") from None
+    finally:
+        _TASKS = ()

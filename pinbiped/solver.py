@@ -38,7 +38,7 @@ from .gait import Gait, SolverInfo
 from .model import Biped
 from .paths import shipped_urdf
 from .problem import OBJECTIVE_NAMES, GaitOptions, GaitProblem
-from .processes import process_pool
+from .processes import forked_map, free_cores, process_pool
 from .simulate import confirm_plan
 from .work_problem import WorkProblem
 
@@ -592,7 +592,10 @@ def _attempt(
 
 
 def solve_problem(
-    problem: GaitProblem, x0: np.ndarray | None = None, maxiter: int = MAX_ITERATIONS
+    problem: GaitProblem,
+    x0: np.ndarray | None = None,
+    maxiter: int = MAX_ITERATIONS,
+    workers: int | None = None,
 ) -> Solution:
     """Solve one gait problem from ``x0`` (default: as below).
 
@@ -621,8 +624,8 @@ def solve_problem(
     locked) from near the optimum with that weight raised, from the initial guess, and
     with both knees free from the guess crouched (``CROUCH_HEIGHTS``; with the ground rows,
     at most ``CROUCH_BUDGET`` iterations each), the lowest kept.
-    Iterations and seconds are the totals of all runs, that solve's
-    included.
+    Iterations are the totals of all runs, that solve's included; seconds too, but for
+    the other starts, which count their wall time.
 
     Args:
         problem: The problem; its options choose the fixed-period, free-period or work
@@ -634,6 +637,10 @@ def solve_problem(
             together (each round of a clearance held over the whole swing, and the search
             for a gait within physical limits after a failed solve, has a budget of its
             own).
+        workers: Processes that solve the other starts (of extra masses, a free torque)
+            at once, forked from this one (Linux); None: one per free core
+            (:func:`~pinbiped.processes.free_cores`: 1 in a pool worker or beside other
+            threads). The result is the same with any number.
 
     Returns:
         The :class:`Solution`, converged or not (``info.success``; a solve that stops at
@@ -647,9 +654,9 @@ def solve_problem(
         (True, 0.178413)
     """
     if needed(problem):
-        solution = _solve_continuous(problem, x0, maxiter)
+        solution = _solve_continuous(problem, x0, maxiter, workers)
     else:
-        solution = _solve_fixed(problem, x0, maxiter)
+        solution = _solve_fixed(problem, x0, maxiter, workers=workers)
     info = solution.info
     if problem.physical.n_rows and not info.success and info.constraint_violation > CONSTRAINT_TOL:
         return _infeasible(solution, maxiter)
@@ -710,6 +717,7 @@ def _solve_fixed(
     x0: np.ndarray | None,
     maxiter: int,
     warm_violation: float = WARM_VIOLATION,
+    workers: int | None = None,
 ) -> Solution:
     """:func:`solve_problem` on the problem's check times alone: from ``x0``, or from the
     optimum of a simpler problem (:func:`_default_start`). A torque solve that ends above
@@ -718,7 +726,7 @@ def _solve_fixed(
     1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. So is every solve of the
     work objectives. One budget for them all."""
     if x0 is None and _has_other_starts(problem):
-        return _solve_from_starts(problem, maxiter, warm_violation)
+        return _solve_from_starts(problem, maxiter, warm_violation, workers)
     start = None if x0 is not None else _default_start(problem, maxiter)
     if start is None:
         return _solve_from(problem, x0, maxiter, warm_violation)
@@ -754,20 +762,98 @@ def _solve_fixed(
         if improves(*_kept(fallback), *_kept(first)):
             best = fallback
             note += " (kept, the lower)"
-    return _combined(best, solved, f"{note}; iterations of the start's solve, then")
+    infos = [s.info for s in solved]
+    return _combined(best, infos, f"{note}; iterations of the start's solve, then")
 
 
-def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float) -> Solution:
+@dataclass(frozen=True)
+class _Solved:
+    """A solve of :func:`_solve_from_starts` as a worker returns it: whether it has the
+    ground rows, its x and info (a :class:`Solution` without its problem)."""
+
+    ground_rows: bool
+    x: np.ndarray
+    info: SolverInfo
+
+    @classmethod
+    def of(cls, solution: Solution) -> _Solved:
+        return cls(solution.problem.options.ground_rows, solution.x, solution.info)
+
+    def on(self, problem: GaitProblem) -> Solution:
+        """The solution, on ``problem`` or (with the rows) on its grounded form."""
+        return Solution(_grounded(problem) if self.ground_rows else problem, self.x, self.info)
+
+
+@dataclass(frozen=True)
+class _Other:
+    """An other start of :func:`_solve_from_starts`, solved with ``left`` iterations: what
+    it is, the solve of its simpler problem (None for a crouched guess), the solve from
+    it (None if the simpler one took the whole budget) and that solve's budget."""
+
+    what: str
+    simpler: SolverInfo | None
+    first: _Solved | None
+    budget: int
+    left: int
+
+    @property
+    def iterations(self) -> int:
+        first = 0 if self.first is None else self.first.info.iterations
+        return first + (0 if self.simpler is None else self.simpler.iterations)
+
+    def same_path(self, left: int) -> bool:
+        """Whether this start, solved with ``self.left`` iterations, takes the path it takes
+        with ``left``: the same budget, or both more than ``POLISH_ITERATIONS`` beyond the
+        iterations it took (below that, a budget only caps a polish or ends a run)."""
+        return left == self.left or min(left, self.left) - self.iterations > POLISH_ITERATIONS
+
+
+def _other_start(
+    problem: GaitProblem,
+    approach: Callable[[GaitProblem, int], _Start | None],
+    left: int,
+    warm_violation: float,
+    spent: int,
+) -> _Other | None:
+    """The solve from one other start of :func:`_solve_from_starts` with ``left`` iterations
+    (``spent`` before it: the advice of one that does not converge is about the whole
+    budget). None if the approach gives no start."""
+    start = approach(problem, left)
+    if start is None:
+        return None
+    what, simpler, x = start
+    used = 0 if simpler is None else simpler.info.iterations
+    info = None if simpler is None else simpler.info
+    if used >= left:
+        return _Other(what, info, None, 0, left)
+    target, budget = problem, left - used
+    if simpler is None:  # a crouched guess
+        target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
+    first = _solve_from(target, x, budget, warm_violation, spent + used)
+    if simpler is None and problem.lowest_ground_point(first.x)[1] > CONSTRAINT_TOL:
+        # no ground row active: a KKT point without them too, and a gait that needs
+        # none (a solve from it, more subsections or a free period, has none either)
+        first = Solution(problem, first.x, first.info)
+    return _Other(what, info, _Solved.of(first), budget, left)
+
+
+def _solve_from_starts(
+    problem: GaitProblem, maxiter: int, warm_violation: float, workers: int | None
+) -> Solution:
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from each other start (near the optimum of
     :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
     :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each),
-    the lowest kept. The guess first: a small budget ends where the
-    guess alone would."""
-    guess = _solve_from(problem, None, maxiter, warm_violation)
-    spent, solved, best = guess.info.iterations, [guess], guess
-    ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
-    out_of_budget = ""
+    the lowest kept. The guess first: a small budget ends where the guess alone would.
+
+    The starts are solved at once on ``workers`` forked processes (None: as many as
+    there are free cores, :func:`~pinbiped.processes.free_cores`), each with the whole
+    budget; a start whose
+    budget in turn would have changed its path (:meth:`_Other.same_path`) is solved again
+    with it, here. So the result, iterations and message are those of the solves in turn;
+    its seconds are the wall time.
+    """
+    begin = time.perf_counter()
     free = bool(problem.options.free_joints.any())
     crouch = free and problem.options.lock_knee == "none"  # a crouch bends both knees
     approaches: list[Callable[[GaitProblem, int], _Start | None]] = [
@@ -775,31 +861,39 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         *([_raised] if free else []),
         *(partial(_crouched, height=h) for h in (CROUCH_HEIGHTS if crouch else ())),
     ]
-    for approach in approaches:
+    tasks: list[Callable[[], _Solved | _Other | None]] = [
+        lambda: _Solved.of(_solve_from(problem, None, maxiter, warm_violation)),
+        *(partial(_other_start, problem, a, maxiter, warm_violation, 0) for a in approaches),
+    ]
+    workers = free_cores() if workers is None else min(workers, free_cores())
+    ahead = forked_map(tasks, workers) if workers > 1 else [None] * len(tasks)
+    first_solved = ahead[0]
+    if not isinstance(first_solved, _Solved):
+        first_solved = _Solved.of(_solve_from(problem, None, maxiter, warm_violation))
+    guess = first_solved.on(problem)
+    spent, solved, best = guess.info.iterations, [guess.info], guess
+    ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
+    out_of_budget = ""
+    for approach, other in zip(approaches, ahead[1:], strict=True):
         if spent >= maxiter:
             out_of_budget = "; no budget was left for the other starts"
             break
-        start = approach(problem, maxiter - spent)
-        if start is None:
+        left = maxiter - spent
+        if not (isinstance(other, _Other) and other.same_path(left)):
+            other = _other_start(problem, approach, left, warm_violation, spent)
+        if other is None:
             continue
-        what, simpler, x = start
-        if simpler is not None:
-            spent += simpler.info.iterations
-            solved.append(simpler)
-            if spent >= maxiter:
-                out_of_budget = f"; the budget ran out in the solve of {what}"
-                break
-        target, budget = problem, maxiter - spent
-        if simpler is None:  # a crouched guess
-            target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
-        first = _solve_from(target, x, budget, warm_violation, spent)
-        if simpler is None and problem.lowest_ground_point(first.x)[1] > CONSTRAINT_TOL:
-            # no ground row active: a KKT point without them too, and a gait that needs
-            # none (a solve from it, more subsections or a free period, has none either)
-            first = Solution(problem, first.x, first.info)
+        if other.simpler is not None:
+            spent += other.simpler.iterations
+            solved.append(other.simpler)
+        if other.first is None:
+            out_of_budget = f"; the budget ran out in the solve of {other.what}"
+            break
+        first = other.first.on(problem)
         spent += first.info.iterations
-        solved.append(first)
-        ends.append((what if simpler is None else f"near the optimum of {what}", first, budget))
+        solved.append(first.info)
+        near = other.what if other.simpler is None else f"near the optimum of {other.what}"
+        ends.append((near, first, other.budget))
         if improves(*_kept(first), *_kept(best)):
             best = first
     note = f"; solved from the initial guess (J = {guess.J:.6g})"
@@ -813,18 +907,20 @@ def _solve_from_starts(problem: GaitProblem, maxiter: int, warm_violation: float
         "iterations from the guess, then of each other start in turn: the solve of its simpler "
         "problem (none for a crouched guess), then the solve from it"
     )
-    return _combined(best, solved, f"{note}{out_of_budget}; {counts}")
+    combined = _combined(best, solved, f"{note}{out_of_budget}; {counts}")
+    wall = replace(combined.info, seconds=time.perf_counter() - begin)
+    return Solution(combined.problem, combined.x, wall)
 
 
-def _combined(best: Solution, solved: list[Solution], note: str) -> Solution:
-    """``best`` of several solves, with their iterations and seconds summed, and ``note``
-    then each solve's iteration count appended to its message."""
-    counts = ", ".join(str(s.info.iterations) for s in solved)
+def _combined(best: Solution, solved: list[SolverInfo], note: str) -> Solution:
+    """``best`` of several solves (``solved``: their infos), with their iterations and seconds
+    summed, and ``note`` then each solve's iteration count appended to its message."""
+    counts = ", ".join(str(s.iterations) for s in solved)
     info = replace(
         best.info,
         message=f"{best.info.message}{note}: {counts}",
-        iterations=sum(s.info.iterations for s in solved),
-        seconds=sum(s.info.seconds for s in solved),
+        iterations=sum(s.iterations for s in solved),
+        seconds=sum(s.seconds for s in solved),
     )
     return Solution(best.problem, best.x, info)
 
@@ -1040,14 +1136,16 @@ def least_violation(problem: GaitProblem, x0: np.ndarray, maxiter: int = MAX_ITE
     return res
 
 
-def _solve_continuous(problem: GaitProblem, x0: np.ndarray | None, maxiter: int) -> Solution:
+def _solve_continuous(
+    problem: GaitProblem, x0: np.ndarray | None, maxiter: int, workers: int | None
+) -> Solution:
     """:func:`solve_problem` with the constraints held over the whole swing
     (:mod:`pinbiped.continuous`): solves with the rows' low interior minima added as
     check times, each from the last optimum, until none is below the tolerances."""
     inner, iterations, seconds, rounds = problem, 0, 0.0, 0
     while True:
         warm = WARM_VIOLATION if x0 is None or not rounds else EXCHANGE_VIOLATION
-        solution = _solve_fixed(inner, x0, maxiter, warm)  # each round a solve
+        solution = _solve_fixed(inner, x0, maxiter, warm, workers)  # each round a solve
         iterations += solution.info.iterations
         seconds += solution.info.seconds
         nxt, added = with_minima(solution.problem, solution.x)

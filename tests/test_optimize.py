@@ -103,7 +103,6 @@ def test_cli_benchmark(tmp_path: Path) -> None:
         (["--trunk", "lump"], "--trunk is for --robot"),
         (["--robot", "atlas"], "invalid choice"),
         (["--robot", "human", "--trunk", "half"], "invalid choice"),
-        (["--workers", "2"], "--workers is for sweeps and --restarts"),
         (["--workers", "0", "--period", "0.5,0.6"], "--workers"),
         (["--dask", "tcp://127.0.0.1:1"], "--dask is for sweeps"),
         (["--period", "0.5,0.6", "--dask", "not a url::"], "no Dask scheduler there"),

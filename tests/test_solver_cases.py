@@ -368,6 +368,37 @@ def test_a_small_budget_ends_where_the_guess_alone_would(hip5_biped: Biped) -> N
     assert small.info.constraint_violation <= solver.CONSTRAINT_TOL
 
 
+@pytest.mark.parametrize("spare", [None, 150, 200])
+def test_starts_on_forked_workers_give_the_solve_in_turn(
+    hip5_biped: Biped, monkeypatch: pytest.MonkeyPatch, spare: int | None
+) -> None:
+    """The other starts solved at once on two forked workers, each with the whole budget,
+    give the same x, J, count and message as solved in turn; with a budget beyond the
+    guess's that the continuation's lighter models take whole (150 of their 152), or that
+    its 188 iterations come within ``POLISH_ITERATIONS`` of (200), it is solved again in
+    turn."""
+    problem = GaitProblem(hip5_biped, GaitOptions(period=0.8, lock_knee="stance"))
+    maxiter = solver.MAX_ITERATIONS
+    if spare is not None:
+        maxiter = solve_problem(problem, problem.initial_guess()).info.iterations + spare
+    forked: list[int] = []
+
+    def spy(tasks: list, workers: int) -> list:
+        forked.append(len(tasks))
+        return real(tasks, workers)
+
+    real = solver.forked_map
+    monkeypatch.setattr(solver, "free_cores", lambda: 2)
+    monkeypatch.setattr(solver, "forked_map", spy)
+    apart = solve_problem(problem, maxiter=maxiter, workers=2)
+    in_turn = solve_problem(problem, maxiter=maxiter, workers=1)
+    assert forked == [2]  # the guess and the continuation, once
+    assert apart.info.iterations == in_turn.info.iterations <= maxiter
+    assert apart.J == in_turn.J and np.array_equal(apart.x, in_turn.x)
+    assert apart.info.message == in_turn.info.message
+    assert apart.info.success == in_turn.info.success
+
+
 def test_the_continuation_of_a_clearance_over_the_whole_swing_stays_in_budget() -> None:
     """The lighter models are solved at the check times alone: held over the whole swing,
     each was solved in rounds with budgets of their own, and the lumped human's solve
