@@ -4,6 +4,7 @@
     python examples/check_docs.py --write           # rewrite them from fresh runs
     python examples/check_docs.py --check --only human,bolt
     python examples/check_docs.py --check --tables  # also the benchmarks' tables (~30 min)
+    python examples/check_docs.py --write --tables --seconds --only peer,peer-summary
 
 Four kinds of quotes are covered (``reproduction``: docs/REPRODUCTION.md, which
 ``examples/reproduce_paper.py`` writes whole, compared line by line with a fresh
@@ -992,6 +993,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--tables", action="store_true", help="also rerun the benchmarks' tables (~30 min)"
     )
+    parser.add_argument(
+        "--seconds",
+        action="store_true",
+        help="with --write --tables: rewrite a table whose seconds alone differ too (after a "
+        "change in what its seconds time)",
+    )
     args = parser.parse_args(argv)
     only = None if args.only is None else set(args.only.split(","))
     unknown = sorted((only or set()) - {*names(), *(t.name for t in TABLES)})
@@ -1027,7 +1034,7 @@ def main(argv: list[str] | None = None) -> int:
     tables = [t for t in TABLES if args.tables and (only is None or t.name in only)]
     kept = []  # the blocks that keep the doc's run
     for table in tables:
-        docs[table.doc], found = check_table(doc(table.doc), table)
+        docs[table.doc], found = check_table(doc(table.doc), table, force=args.seconds)
         problems += found
         if not found:
             kept.append(table)
