@@ -739,6 +739,7 @@ TABLES = (
     Table("peer", "README.md", "python benchmarks/bench_peer.py"),
     Table("peer-summary", "README.md", "python benchmarks/bench_peer.py"),
     Table("options", "README.md", "python benchmarks/bench_options.py"),
+    Table("steps", "README.md", "python benchmarks/bench_steps.py"),
     Table("starts", "README.md", "python benchmarks/bench_starts.py"),
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
