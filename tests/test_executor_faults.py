@@ -1,5 +1,6 @@
-"""Executors that fail: an unreachable or lost Dask scheduler, a killed pool worker, a killed
-parent. Each ends in one line and keeps what was finished; no worker outlives its parent."""
+"""Executors that fail: an unreachable or lost Dask scheduler, a killed pool worker or start
+worker, a killed parent. Each ends in one line and keeps what was finished; no worker
+outlives its parent."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from types import SimpleNamespace
 
 import pytest
 
+import pinbiped.processes
 import pinbiped.solver
 import pinbiped.sweep
 from pinbiped.optimize import main
@@ -116,6 +118,51 @@ def test_a_killed_restart_worker_is_one_line(
     err = capsys.readouterr().err.strip()
     assert "a worker process died" in err and len(err.splitlines()) == 1, err
     assert not (out / "gait.json").exists()
+
+
+_TEST_PROCESS = os.getpid()
+
+
+def _other_start_dies(*args, **kwargs):  # type: ignore[no-untyped-def]
+    assert os.getpid() != _TEST_PROCESS, "an other start was solved in the test's process"
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_a_killed_start_worker_of_one_gait_is_one_line(
+    tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A worker solving one of a gait's other starts (here the raised weights of a zero
+    weight) killed: one line, exit 1, no file."""
+    monkeypatch.setattr(pinbiped.solver, "free_cores", lambda: 2)  # as a lone process has
+    monkeypatch.setattr(pinbiped.solver, "_other_start", _other_start_dies)
+    out = tmp_path / "o"
+    argv = ["--weights", "0", "1", "1", "1", "--period", "0.5", "--out", str(out), "--quiet"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip()
+    assert "a worker process died" in err and len(err.splitlines()) == 1, err
+    assert not (out / "gait.json").exists()
+    assert pinbiped.processes._TASKS == ()  # the tasks are not kept past the map
+
+
+def test_forked_map_keeps_the_order_and_forks_only_when_it_may() -> None:
+    """Results in task order from other processes (closures need not be picklable); in
+    this process with one worker or beside another thread (free_cores is 1 there)."""
+    from pinbiped.processes import forked_map, free_cores
+
+    here = os.getpid()
+    tasks = [lambda k=k: (k, os.getpid()) for k in range(5)]
+    results = forked_map(tasks, 2)
+    assert [k for k, _ in results] == list(range(5))
+    assert all(pid != here for _, pid in results)
+    assert all(pid == here for _, pid in forked_map(tasks, 1))
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert free_cores() == 1
+    finally:
+        stop.set()
+        other.join()
 
 
 def _alive(pid: int) -> bool:
