@@ -861,16 +861,18 @@ def _solve_from_starts(
         *([_raised] if free else []),
         *(partial(_crouched, height=h) for h in (CROUCH_HEIGHTS if crouch else ())),
     ]
+
+    def solve_guess() -> _Solved:
+        return _Solved.of(_solve_from(problem, None, maxiter, warm_violation))
+
     tasks: list[Callable[[], _Solved | _Other | None]] = [
-        lambda: _Solved.of(_solve_from(problem, None, maxiter, warm_violation)),
+        solve_guess,
         *(partial(_other_start, problem, a, maxiter, warm_violation, 0) for a in approaches),
     ]
     workers = free_cores() if workers is None else min(workers, free_cores())
     ahead = forked_map(tasks, workers) if workers > 1 else [None] * len(tasks)
-    first_solved = ahead[0]
-    if not isinstance(first_solved, _Solved):
-        first_solved = _Solved.of(_solve_from(problem, None, maxiter, warm_violation))
-    guess = first_solved.on(problem)
+    guessed = ahead[0] if isinstance(ahead[0], _Solved) else solve_guess()
+    guess = guessed.on(problem)
     spent, solved, best = guess.info.iterations, [guess.info], guess
     ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
     out_of_budget = ""
@@ -908,8 +910,7 @@ def _solve_from_starts(
         "problem (none for a crouched guess), then the solve from it"
     )
     combined = _combined(best, solved, f"{note}{out_of_budget}; {counts}")
-    wall = replace(combined.info, seconds=time.perf_counter() - begin)
-    return Solution(combined.problem, combined.x, wall)
+    return replace(combined, info=replace(combined.info, seconds=time.perf_counter() - begin))
 
 
 def _combined(best: Solution, solved: list[SolverInfo], note: str) -> Solution:
