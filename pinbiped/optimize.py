@@ -137,9 +137,9 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
             "--period-bounds",
             nargs=2,
             type=_positive,
-            default=(0.3, 1.5),
             metavar=("LOW", "HIGH"),
-            help="bounds of a free period [s] (0.3 1.5); it starts at 0.6 s or the nearer bound",
+            help="bounds of a free period [s] (0.3 1.5; only with --period free); it starts at "
+            "0.6 s or the nearer bound",
         )
         p.add_argument("--step-length", type=_positive, default=0.35, help="step length [m] (0.35)")
     p.add_argument("--slope", type=float, default=0.0, help="ground slope, + downhill [deg] (0)")
@@ -322,6 +322,7 @@ def _minimised(problem: dict) -> list[str]:
     return []
 
 
+DEFAULT_PERIOD_BOUNDS = (0.3, 1.5)  # s: a free period's bounds unless --period-bounds
 TOUCHDOWN_TOL = 1e-6  # s: a forward touchdown further from T than this is reported
 GROUND_TOL = 1e-9  # m: a forward toe lower than this below the ground is reported
 
@@ -488,7 +489,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         free = args.period.strip().lower() == "free"
-        lo, hi = args.period_bounds
+        if args.period_bounds is not None and not free:
+            raise InputError("--period-bounds is for --period free (a fixed period has none)")
+        lo, hi = DEFAULT_PERIOD_BOUNDS if args.period_bounds is None else args.period_bounds
         periods = [min(max(0.6, lo), hi)] if free else parse_periods(args.period)
         locks = parse_locks(args.lock_knee)
         check_output_dir(args.out)

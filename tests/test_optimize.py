@@ -96,6 +96,7 @@ def test_cli_benchmark(tmp_path: Path) -> None:
         (["--clearance", "maybe"], "--clearance"),
         (["--period", "free", "--period-bounds", "0.7", "0.5"], "period bounds"),
         (["--period", "free", "--lock-knee", "none,stance"], "free"),
+        (["--period-bounds", "0.4", "0.9"], "--period-bounds is for --period free"),
         (["--max-iterations", "0"], "--max-iterations"),
         (["--slope", "60"], "slope"),
         (["--period", "0.5:inf:0.1"], "--period"),
