@@ -1,6 +1,6 @@
 """Where trust-constr's iterations go: accepted steps, rejected steps, barrier updates.
 
-    python benchmarks/bench_steps.py [--workers N] [--only SUBSTRING]
+    python benchmarks/bench_steps.py [--workers N] [--only SUBSTRING] [--restarts K]
 
 The solves from one start of ``bench_options.py`` (no extra masses, no free torque, the
 torque objective at a fixed period on one subsection), each the CLI's default solve in
@@ -8,7 +8,9 @@ a fresh worker process, with every trust-constr run's callback watched. trust-co
 counts an iteration each time it calls the callback: after an accepted step (x
 moved), after a rejected one (x unchanged, the trust radius cut), and once at the start
 of each run and of each barrier subproblem (the barrier parameter changed; no step).
-Prints one row per case and the totals; exits 1 if the callbacks seen do not add up to
+``--restarts 0`` solves them with no run started again where it crawls
+(``pinbiped.solver.RESTARTS``; default: the solver's own). Prints one row per case and the
+totals; exits 1 if the callbacks seen do not add up to
 the solve's iteration count (something was not watched).
 """
 
@@ -20,11 +22,14 @@ import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and th
 import argparse
 import multiprocessing
 from collections import Counter
+from functools import partial
 from typing import Any
 
 import numpy as np
 from bench_options import _biped, _one_start, cases  # this script's folder is on sys.path
 from bench_solve import cpu
+
+from pinbiped.solver import RESTARTS
 
 KINDS = ("accepted", "rejected", "after_barrier", "barrier", "start")
 # How the projected CG of an accepted step's tangential part ended (SciPy's stop_cond;
@@ -98,11 +103,14 @@ def _watched(
     return run
 
 
-def steps(case: tuple[str, str, dict[str, Any]]) -> dict[str, Any]:
-    """Solve one case in this process with its trust-constr runs watched."""
+def steps(case: tuple[str, str, dict[str, Any]], restarts: int | None = None) -> dict[str, Any]:
+    """Solve one case in this process with its trust-constr runs watched (``restarts``:
+    ``pinbiped.solver.RESTARTS`` instead of the solver's own)."""
     from pinbiped import GaitOptions, GaitProblem, solver
 
     name, model, fields = case
+    if restarts is not None:
+        solver.RESTARTS = restarts  # type: ignore[misc]
     counts: Counter[str] = Counter()
     radii: list[float] = []
     paths: list[dict[str, float]] = []
@@ -140,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--workers", type=int, default=2, help="processes solving the cases (2)")
     p.add_argument("--only", default="", help="cases whose name contains this")
+    p.add_argument(
+        "--restarts",
+        type=int,
+        default=None,
+        help="runs started again where they crawl, at most (the solver's own: RESTARTS)",
+    )
     args = p.parse_args(argv)
     from pinbiped import GaitOptions, GaitProblem
 
@@ -155,8 +169,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
+    restarts = RESTARTS if args.restarts is None else args.restarts
     with multiprocessing.get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
-        for row in pool.imap(steps, todo):
+        for row in pool.imap(partial(steps, restarts=args.restarts), todo):
             rows.append(row)
             print(_row(row), flush=True)
     total: Counter[str] = Counter()
@@ -170,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         return f"{n} ({100.0 * n / its:.0f} %)"
 
     print(
-        f"\niterations: {its} in {len(rows)} cases; accepted steps {share(total['accepted'])}, "
+        f"\niterations: {its} in {len(rows)} cases, each run started again where it crawls at "
+        f"most {restarts} times; accepted steps {share(total['accepted'])}, "
         f"rejected {share(rejected)[:-1]}; {total['after_barrier']} of them right after a "
         f"barrier update), barrier updates {share(total['barrier'])}, the first of each of "
         f"{total['runs']} trust-constr runs {share(total['start'])}"

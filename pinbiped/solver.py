@@ -71,6 +71,28 @@ POLISH_ROUNDS = 8  # polish runs (each changes one row, or goes on) before finis
 # 577 -> 508, one case 12 more); a polish run that stops once rows would join above the
 # interior point's J (rods 577 -> 430) made Bolt at a 0.2 L step take 359 instead of 145.
 POLISH_RETRIES, RETRY_ROUNDS = 3, 2
+# An interior-point run that crawls (RESTART_CRAWL iterations at one barrier parameter below
+# RESTART_BARRIER, its J below RESTART_DROP of its start's) is ended and started again from there,
+# whitened and scaled anew, with its stage's start (at most RESTARTS times, in the stage's
+# budget). trust-constr's barrier tolerance falls with its barrier parameter in the units of J at
+# the run's start, so where J falls far the barrier parameter falls ahead of the iterate
+# (benchmarks/bench_steps.py: at the first parameter below 1e-5 J was a median 1.24 and up to 28
+# times its run's last) and the rest of the path is walked at a small barrier parameter, in steps
+# that its trust region over the slacks scaled by themselves keeps short; a run started again has
+# every slack at 1 or more, and J's units anew. On the 51 solves from one start of
+# benchmarks/bench_options.py 4989 -> 3838 iterations, over 150 on 6 -> 0 (the rods at a 0.7 L
+# step 508 -> 104), J the same but on one (Bolt at a 0.7 L step, 0.7 % lower); on all 152 45666 ->
+# 39511, J higher on 3 (the lumped Bolt at 1.3 s by 0.8 %: its guess's solve no longer reaches the
+# lower optimum; its work and cost of transport by 4e-5) and lower on 1 (Bolt at a 0.7 L step by
+# 0.7 %). On benchmarks/bench_starts.py the default still reaches the lowest J known before on all
+# 25 cases, in 9268 iterations instead of 10230, the initial guess alone on 18 instead of 14; one
+# of its crouched starts now finds a lower J than the default's on the lumped Bolt with weights 0
+# 1 1 1 (1.633e-4 against 1.819e-4). Ending a run below 1e-4 with J below half its start's without
+# waiting for a crawl: 37059 iterations, but J higher on 3 by up to 7.6 % and the benchmark's
+# solves longer (Table 1 with the stance knee locked 42 -> 62); waiting 10 or 25 iterations, or a
+# restart at the barrier parameter equivalent to the run's (times J there over J at the start), J
+# higher on 2-3 cases as well.
+RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
 POLISH_ITERATIONS = 40
@@ -370,7 +392,8 @@ def _kkt_tol(fun: float) -> float:
 
 
 class _BarrierStop:
-    """trust-constr callback of an interior-point run: it stops at a KKT point, or once
+    """trust-constr callback of an interior-point run: it stops at a KKT point, once it
+    crawls (see ``RESTARTS``; ``crawled``, if ``j0``, J at its start, is given), or once
     the barrier parameter is below ``barrier`` (None: never; ``ready``). With ``polish``,
     that is called there instead, with the run's state (x in the run's whitened variables,
     J and multipliers in the problem's units), ``POLISH_ROUNDS`` and the iterations left,
@@ -384,15 +407,19 @@ class _BarrierStop:
         barrier: float | None,
         polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None,
         limit: int,
+        j0: float | None = None,
     ) -> None:
-        self.barrier, self.polish, self.limit = barrier, polish, limit
-        self.ready = self.cut = False
+        self.barrier, self.polish, self.limit, self.j0 = barrier, polish, limit, j0
+        self.ready = self.cut = self.crawled = False
+        self.mu, self.since = 0.0, 0  # the barrier parameter, and the iteration it began
         self.polished: Any = None
         self.spent = self.tries = 0  # iterations of the polishes, and their attempts
 
     def __call__(self, intermediate_result: OptimizeResult) -> bool:
         r = intermediate_result
         mu = r.get("barrier_parameter")  # absent without inequalities
+        if mu is not None and mu != self.mu:
+            self.mu, self.since = mu, r.nit
         if self.barrier is not None and mu is not None and mu < self.barrier:
             self.barrier = None  # trust-constr left the last subproblem with μ >= barrier
             if self.polish is None:
@@ -408,8 +435,21 @@ class _BarrierStop:
                 self.barrier = 0.5 * mu  # trust-constr's next barrier parameter is 0.2 mu
         if _converged(r):
             return True
+        if self.j0 is not None and mu is not None and self._crawls(r, mu):
+            self.crawled = True
+            return True
         self.cut = bool(self.spent) and r.nit + self.spent >= self.limit
         return self.cut
+
+    def _crawls(self, r: OptimizeResult, mu: float) -> bool:
+        """``RESTART_CRAWL`` iterations at a barrier parameter below ``RESTART_BARRIER``,
+        with J below ``RESTART_DROP`` of the run's start's ``j0``."""
+        assert self.j0 is not None
+        return bool(
+            mu < RESTART_BARRIER
+            and r.nit - self.since >= RESTART_CRAWL
+            and r.fun < RESTART_DROP * self.j0
+        )
 
 
 def _trust_constr(
@@ -420,6 +460,7 @@ def _trust_constr(
     handover: float | None = None,
     polish: Callable[[OptimizeResult, int, int], tuple[Any, int]] | None = None,
     limit: int | None = None,
+    restartable: bool = False,
 ) -> Any:
     """One trust-constr run in variables whitened at x0 (see :class:`_Scaled`).
 
@@ -430,10 +471,12 @@ def _trust_constr(
     (:class:`_BarrierStop`) polish there: ``res.polished`` is its KKT point (None if none
     confirmed a set, and the run went on), ``res.polish_iterations`` their iterations;
     ``limit`` (default ``maxiter``) bounds them and the run's together, and a run it cut
-    has status 0 (an iteration limit, not converged).
+    has status 0 (an iteration limit, not converged). ``restartable``: the run ends where
+    it crawls (``res.crawled``, status 0; see ``RESTARTS``).
     """
     bound = maxiter if limit is None else limit
-    barrier = None if active is not None else _BarrierStop(handover, polish, bound)
+    j0 = 1.0 / scaled.scale if restartable else None
+    barrier = None if active is not None else _BarrierStop(handover, polish, bound, j0)
     test = barrier or _polish_converged
 
     def stop(intermediate_result: OptimizeResult) -> bool:
@@ -467,8 +510,9 @@ def _trust_constr(
     res.ready = barrier is not None and barrier.ready
     res.polished = barrier.polished if barrier else None
     res.polish_iterations = barrier.spent if barrier else 0
-    if barrier is not None and barrier.cut:
-        res.status = 0  # the budget, polish included, not a KKT point
+    res.crawled = barrier is not None and barrier.crawled
+    if barrier is not None and (barrier.cut or barrier.crawled):
+        res.status = 0  # the budget, polish included, or a crawl: not a KKT point
     res.constr_violation = scaled.cons.violation(res.x)
     return res
 
@@ -553,11 +597,13 @@ def _attempt(
     budget: int,
     begin: tuple[float, float],
     left: int,
+    restartable: bool = False,
 ) -> tuple[Any, np.ndarray | None, int]:
     """One interior-point run and its polish at the hand-over; if that fails, the run on
     from there, polished again at its next barrier parameters (:class:`_BarrierStop`), to
     the end (no iteration is repeated; the path is a run's without the hand-over but for
-    the lagged ∂²R/∂θ², which the polishes' evaluations may leave).
+    the lagged ∂²R/∂θ², which the polishes' evaluations may leave); with ``restartable``,
+    or to where it crawls (``RESTARTS``; not the work objectives', which have no polish).
 
     Returns the final run, the confirmed active set (None if unpolished) and
     the iterations spent (at most ``left``).
@@ -584,6 +630,7 @@ def _attempt(
         handover=POLISH_BARRIER if polish_ok else None,
         polish=polish if polish_ok else None,
         limit=left,
+        restartable=restartable and polish_ok,
     )
     iterations = int(res.nit) + res.polish_iterations
     if res.polished is not None:
@@ -605,8 +652,9 @@ def solve_problem(
     variables that whiten the Gauss-Newton Hessian at the run's start
     (eigenvalue floor 1e-8 of the largest, then 1e-2): the first from x0 with
     a small initial barrier and a large trust radius; if it does not finish,
-    on from where it stopped, whitened anew; then a milder scaling. The
-    objective's Hessian is exact (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each
+    on from where it stopped, whitened anew; then a milder scaling. A run that crawls
+    late on its barrier path is started again from there, whitened and scaled anew
+    (``RESTARTS``). The objective's Hessian is exact (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each
     interior-point run, once its
     barrier is below ``POLISH_BARRIER``, hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
@@ -1110,17 +1158,24 @@ def _stages(
     nlp: Any, cons: Constraints, x0: np.ndarray, maxiter: int, runs: tuple, iterations: int = 0
 ) -> tuple[Any, np.ndarray | None, int]:
     """The interior-point runs of ``runs`` from x0 until one is accepted (see
-    :func:`solve_problem`), ``iterations`` spent before: the last run, its confirmed
-    active set, the iterations in all."""
+    :func:`solve_problem`), each started again where it crawls (``RESTARTS``), ``iterations``
+    spent before: the last run, its confirmed active set, the iterations in all."""
     here, active, res = x0, None, None
     for restart, floor, budget, begin in runs:
-        if iterations >= maxiter:
-            break
-        scaled = _Scaled(nlp, cons, x0 if restart else here, floor)
-        res, active, spent = _attempt(nlp, cons, scaled, budget, begin, maxiter - iterations)
-        iterations += spent
-        here = np.asarray(res.x)
-        if _accepted(res):
+        start, used = x0 if restart else here, 0
+        for again in range(RESTARTS + 1):
+            if iterations >= maxiter or used >= budget:
+                break
+            scaled = _Scaled(nlp, cons, start, floor)
+            left = maxiter - iterations
+            res, active, spent = _attempt(
+                nlp, cons, scaled, budget - used, begin, left, again < RESTARTS
+            )
+            iterations, used = iterations + spent, used + spent
+            here = start = np.asarray(res.x)
+            if not res.crawled:
+                break
+        if res is not None and _accepted(res):
             break
     return res, active, iterations
 

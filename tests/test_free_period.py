@@ -98,11 +98,11 @@ def test_an_optimum_on_the_upper_bound_is_a_gait_within_the_bounds(biped: Biped)
 def test_the_budget_holds_the_fixed_period_start_and_the_fallback(biped: Biped) -> None:
     """--max-iterations is one budget: the fixed-period start's solve, the free solve and
     the solve from the initial guess together. With the stance knee locked from 1.2 s they
-    take 92, 392 and 122 iterations: 500 leaves 16 to the fallback, 60 none to the free
+    take 84, 308 and 108 iterations: 450 leaves 58 to the fallback, 60 none to the free
     solve."""
     options = GaitOptions(period=1.2, lock_knee="stance", period_bounds=(0.3, 2.0))
-    sol = solve_problem(GaitProblem(biped, options), maxiter=500)
-    assert sol.info.success and sol.info.iterations == 500  # the free solve's optimum kept
+    sol = solve_problem(GaitProblem(biped, options), maxiter=450)
+    assert sol.info.success and sol.info.iterations == 450  # the free solve's optimum kept
     assert "and from the initial guess" in sol.info.message and "kept" not in sol.info.message
     short = solve_problem(GaitProblem(biped, options), maxiter=60)
     assert not short.info.success and short.info.iterations == 60

@@ -52,6 +52,7 @@ def test_polish_is_the_interior_point_optimum_and_kkt(
     residual, worst_sign, violated = _kkt_residual(polished.problem, polished.x)
     assert residual < 1e-6 and worst_sign > -1e-9 and violated <= 1e-8
     monkeypatch.setattr(solver, "POLISH_BARRIER", 0.0)  # one interior-point run to the end
+    monkeypatch.setattr(solver, "RESTARTS", 0)  # not started again where it crawls
     barrier = solve_problem(problem, x0)
     assert barrier.info.success and "barrier parameter" in barrier.info.message
     assert abs(polished.J - barrier.J) <= 1e-6 * barrier.J
@@ -81,6 +82,10 @@ def test_a_wrong_active_set_guess_is_corrected_or_abandoned(
     problem = _problem(request, case[0], **case[1])
     right = solve_problem(problem)
     monkeypatch.setattr(active_set, "ACTIVE_RATIO", ratio)
+    # Abandoned, the polish leaves the interior-point run to its end, which on the rods at
+    # 0.6 s ends 7.6e-5 above the polish's optimum where it was started again (RESTARTS) from
+    # where it crawled: the right set's polish is what finds that optimum on that path.
+    monkeypatch.setattr(solver, "RESTARTS", 0)
     wrong = solve_problem(problem)
     assert wrong.info.success and wrong.info.constraint_violation <= 1e-8
     assert abs(wrong.J - right.J) <= 1e-6 * right.J

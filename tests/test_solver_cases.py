@@ -17,22 +17,33 @@ from pinbiped.solver import CROUCH_BUDGET, CROUCH_HEIGHTS
 
 # (model fixture, options, J, iteration bound): before the exact objective Hessian these
 # took 1013 (weights) and 1374-1628 (rods at 0.65 s) iterations. A count is the path's, and
-# BLAS's rounding changes the path: the rods at 0.65 s take 209 with OpenBLAS's Haswell
-# kernels (which pinbiped._startup pins), at most 150 with the kernels OpenBLAS chose on the
-# Intel Xeon machine this bound was first set on; issue 14's ~150 is not met with these.
+# BLAS's rounding changes the path (pinbiped._startup pins OpenBLAS's Haswell kernels).
+# Before runs were started again where they crawl (solver.RESTARTS) the rods at 0.65 s took
+# 209 and at a 0.7 L step 508 (99 interior-point iterations to the hand-over, 223 in 8
+# polishes on wrong sets, the run on, then a second run whitened anew); now 84 and 104.
 CASES = {
     "weights 1 1 1 0": ("biped", {"weights": (1.0, 1.0, 1.0, 0.0)}, 0.3706652572, 150),
     "weights 1 2 1 0.5": ("biped", {"weights": (1.0, 2.0, 1.0, 0.5)}, 0.5924164949, 150),
-    "rods at 0.65 s": ("rod_biped", {"period": 0.65}, 0.08911394151, 220),
+    "rods at 0.65 s": ("rod_biped", {"period": 0.65}, 0.08911394151, 150),
     "rods at 1.0 s": ("rod_biped", {"period": 1.0}, 0.1752836761, 150),
-    # 99 interior-point iterations to the hand-over, 223 in 8 polishes on wrong sets, the
-    # run on (polished again at its next 3 barrier parameters), then a second run whitened
-    # anew: 508; 674 when the first run was started again after the polishes, 577 when it
-    # went on unpolished.
-    "rods at a 0.7 L step": ("rod_biped", {"step_length": 0.63}, 2.343898353, 600),
+    "rods at a 0.7 L step": ("rod_biped", {"step_length": 0.63}, 2.343898353, 150),
     # 1125 iterations to J = 389.95 before; 331.9344 is the best known (IPOPT's too).
-    "human": ("human_biped", {"period": 0.55, "step_length": 0.6}, 331.9344096, 250),
+    "human": ("human_biped", {"period": 0.55, "step_length": 0.6}, 331.9344096, 150),
 }
+
+
+def test_a_run_that_crawls_is_started_again(
+    rod_biped: Biped, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The rods at a 0.7 L step: 104 iterations with runs started again where they crawl,
+    508 to the same optimum without (solver.RESTARTS = 0)."""
+    problem = GaitProblem(rod_biped, GaitOptions(step_length=0.63))
+    again = solve_problem(problem)
+    monkeypatch.setattr(solver, "RESTARTS", 0)
+    once = solve_problem(problem)
+    assert again.info.success and once.info.success
+    assert abs(again.J - once.J) <= 1e-9 * once.J
+    assert again.info.iterations <= 150 < once.info.iterations
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +75,7 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert sol.info.iterations <= bound
     if problem.options.free_joints.any():
         # The guess's solve, the raised weights' and the solve from its end, then the two
-        # crouched guesses' (CROUCH_HEIGHTS): 125, 22, 110, 178, 265 on Table 1's 1 1 1 0.
+        # crouched guesses' (CROUCH_HEIGHTS): 70, 22, 110, 85, 99 on Table 1's 1 1 1 0.
         default = solve_problem(problem)
         assert "from near the optimum of the weights 1 1 1 1" in default.info.message
         assert abs(default.J - expected) <= 1e-9 * expected
@@ -189,19 +200,20 @@ def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
 
 
 def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
-    """The lumped human at 0.55 s: from the initial guess alone J = 1278.86; the default
-    solve, by continuation in the hip mass (0.25, 0.5, 0.75, 0.9 of it), ends at the lowest J a
-    multi-start finds (1218.925003, benchmarks/bench_starts.py), never above the guess's."""
+    """The lumped human at a 0.7 m step: from the initial guess alone J = 2091.70; the
+    default solve, by continuation in the hip mass (0.25, 0.5, 0.75, 0.9 of it), ends at the
+    lowest J a multi-start finds (1914.187359, benchmarks/bench_starts.py), never above the
+    guess's."""
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
 
     biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
-    problem = GaitProblem(biped, GaitOptions(period=0.55, step_length=0.6))
+    problem = GaitProblem(biped, GaitOptions(period=0.6, step_length=0.7))
     default = solve_problem(problem)
     guess = solve_problem(problem, problem.initial_guess())
     assert default.info.success and guess.info.success
-    assert abs(default.J - 1218.925003) <= 1e-9 * 1218.925003
-    assert guess.J > 1.04 * default.J
+    assert abs(default.J - 1914.187359) <= 1e-9 * 1914.187359
+    assert guess.J > 1.08 * default.J
     message = default.info.message
     assert "solved from the initial guess" in message
     steps = "times 0.25 then 0.5 then 0.75 then 0.9"
@@ -264,11 +276,14 @@ def test_a_crouched_optimum_on_the_ground_keeps_the_ground_rows() -> None:
     assert abs(default.problem.lowest_ground_point(default.x)[1]) <= solver.CONSTRAINT_TOL
 
 
-def test_a_crouched_guess_that_crawls_is_cut_at_its_budget(biped: Biped) -> None:
-    """Table 1 with two free torques (weights 0 1 1 0): the solves from both crouched
-    guesses crawl towards a nearly passive gait (1115 and 794 iterations to the end, one
-    to the raised weights' optimum J = 2.4193e-4, one above it). Each is cut at
-    CROUCH_BUDGET iterations, not converged, and the default keeps the raised weights'."""
+def test_a_crouched_guess_is_cut_at_its_budget(
+    biped: Biped, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Table 1 with two free torques (weights 0 1 1 0): the solves from the crouched guesses
+    take 167 and 164 iterations (one to the raised weights' optimum J = 2.4193e-4, one
+    above it). With CROUCH_BUDGET at 100 each is cut there, not converged, and the default
+    keeps the raised weights' optimum."""
+    monkeypatch.setattr(solver, "CROUCH_BUDGET", 100)
     problem = GaitProblem(biped, GaitOptions(weights=(0.0, 1.0, 1.0, 0.0)))
     default = solve_problem(problem)
     assert default.info.success and abs(default.J - 2.419342647e-4) <= 1e-8 * default.J
@@ -277,9 +292,9 @@ def test_a_crouched_guess_that_crawls_is_cut_at_its_budget(biped: Biped) -> None
     for height in CROUCH_HEIGHTS:
         crouch = f"crouched to {height:g} of its hip height \\(J = [^,]*, not converged in its"
         assert re.search(crouch, message)
-    assert f"not converged in its {CROUCH_BUDGET} iterations" in message
+    assert "not converged in its 100 iterations" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
-    assert counts[3:] == [CROUCH_BUDGET, CROUCH_BUDGET]
+    assert counts[3:] == [100, 100]
     assert sum(counts) == default.info.iterations
 
 
