@@ -654,8 +654,8 @@ def solve_problem(
     a small initial barrier and a large trust radius; if it does not finish,
     on from where it stopped, whitened anew; then a milder scaling. A run that crawls
     late on its barrier path is started again from there, whitened and scaled anew
-    (``RESTARTS``). The objective's Hessian is exact (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each
-    interior-point run, once its
+    (``RESTARTS``). The objective's Hessian is exact
+    (:meth:`~pinbiped.problem.GaitProblem.hessian`). Each interior-point run, once its
     barrier is below ``POLISH_BARRIER``, hands over to an equality-
     constrained run on the active set (:mod:`pinbiped.active_set`), which
     converges in a few iterations to the KKT point without the barrier's
