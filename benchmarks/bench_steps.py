@@ -103,14 +103,13 @@ def _watched(
     return run
 
 
-def steps(case: tuple[str, str, dict[str, Any]], restarts: int | None = None) -> dict[str, Any]:
-    """Solve one case in this process with its trust-constr runs watched (``restarts``:
-    ``pinbiped.solver.RESTARTS`` instead of the solver's own)."""
+def steps(case: tuple[str, str, dict[str, Any]], restarts: int) -> dict[str, Any]:
+    """Solve one case in this process with its trust-constr runs watched, with
+    ``pinbiped.solver.RESTARTS`` set to ``restarts``."""
     from pinbiped import GaitOptions, GaitProblem, solver
 
     name, model, fields = case
-    if restarts is not None:
-        solver.RESTARTS = restarts  # type: ignore[misc]
+    solver.RESTARTS = restarts  # type: ignore[misc]
     counts: Counter[str] = Counter()
     radii: list[float] = []
     paths: list[dict[str, float]] = []
@@ -151,8 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--restarts",
         type=int,
-        default=None,
-        help="runs started again where they crawl, at most (the solver's own: RESTARTS)",
+        default=RESTARTS,
+        help=f"runs started again where they crawl, at most (the solver's own: {RESTARTS})",
     )
     args = p.parse_args(argv)
     from pinbiped import GaitOptions, GaitProblem
@@ -169,7 +168,6 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
-    restarts = RESTARTS if args.restarts is None else args.restarts
     with multiprocessing.get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
         for row in pool.imap(partial(steps, restarts=args.restarts), todo):
             rows.append(row)
@@ -186,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(
         f"\niterations: {its} in {len(rows)} cases, each run started again where it crawls at "
-        f"most {restarts} times; accepted steps {share(total['accepted'])}, "
+        f"most {args.restarts} times; accepted steps {share(total['accepted'])}, "
         f"rejected {share(rejected)[:-1]}; {total['after_barrier']} of them right after a "
         f"barrier update), barrier updates {share(total['barrier'])}, the first of each of "
         f"{total['runs']} trust-constr runs {share(total['start'])}"

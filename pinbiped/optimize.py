@@ -138,8 +138,8 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
             nargs=2,
             type=_positive,
             metavar=("LOW", "HIGH"),
-            help="bounds of a free period [s] (0.3 1.5; only with --period free); it starts at "
-            "0.6 s or the nearer bound",
+            help="bounds of a free period [s] ({} {}; only with --period free); it starts at "
+            "0.6 s or the nearer bound".format(*DEFAULT_PERIOD_BOUNDS),
         )
         p.add_argument("--step-length", type=_positive, default=0.35, help="step length [m] (0.35)")
     p.add_argument("--slope", type=float, default=0.0, help="ground slope, + downhill [deg] (0)")
