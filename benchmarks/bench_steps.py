@@ -196,10 +196,15 @@ def main(argv: list[str] | None = None) -> int:
         f"(runs on a guessed active set) {share(total['polish'])}"
     )
     late = np.array([r["late"] for r in rows if r["late"] is not None])
+    where = (
+        f"median {np.median(late):.3f}, 90th percentile {np.percentile(late, 90):.3f}, "
+        f"max {late.max():.3f}"
+        if len(late)
+        else "none"
+    )
     print(
         f"J of each solve's first run where its barrier parameter falls below "
-        f"{LATE_BARRIER:.0e}, over its J at the end of that run: median {np.median(late):.3f}, "
-        f"90th percentile {np.percentile(late, 90):.3f}, max {late.max():.3f} "
+        f"{LATE_BARRIER:.0e}, over its J at the end of that run: {where} "
         f"({len(late)} of {len(rows)} runs go below it)"
     )
     print(
