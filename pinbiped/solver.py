@@ -97,6 +97,14 @@ RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
 POLISH_ITERATIONS = 40
 POLISH_ROUNDING = 8.0  # a polish may stop at this many sqrt(eps J) of optimality
+# A polish ends, unconfirmed, once a run on a set it has not confirmed ends at this many
+# times the interior point's J: an interior point is feasible, so the optimum near it (the
+# right set's) is no costlier but for the barrier's bias, and a set forced that far above it
+# is no one-row correction from the right one. Of the 342 polishes of
+# benchmarks/bench_options.py's 152 cases and benchmarks/bench_peer.py's 30, no confirmed one
+# passed through a run above 1.03 times it; the one cut is the rods' at 0.8 s with the stance
+# knee locked, whose last 3 of 8 runs (57 iterations) ended 14-35 times above it.
+POLISH_BLOWUP = 2.0
 #: The default iteration budget of one solve, all its runs together.
 MAX_ITERATIONS = 3000
 WARM_VIOLATION = 1e-6  # a start this feasible is polished on its own active set first
@@ -560,10 +568,18 @@ def _polished(
     if active is None:
         active = guess_active(ratio)
     scaled, iterations = _Scaled(nlp, cons, x, 1e-8), 0
+    interior = 1.0 / scaled.scale  # J at the interior point
     stalled: float | None = None  # J where a polish on the right set stopped on its own test
+    tried: set[tuple[bytes, bytes]] = set()  # (start, set) of each run
     for _ in range(rounds):
         if iterations >= maxiter or cons.n_eq + len(active) > nlp.n_x:
             break  # out of budget, or more equalities than unknowns: not a KKT point's set
+        key = (scaled.x0.tobytes(), np.asarray(active).tobytes())
+        if key in tried:
+            # the same run again, the same correction: the corrections cycle (the lumped
+            # human with weights 0 1 1 1 repeated 4 runs, 116 iterations, to its 8)
+            break
+        tried.add(key)
         budget = min(POLISH_ITERATIONS, maxiter - iterations)
         run = _trust_constr(scaled, budget, (1.0, 1.0), active)
         iterations += int(run.nit)
@@ -574,6 +590,8 @@ def _polished(
         if right and _accepted(run):
             run.active = active
             return run, iterations
+        if not right and run.fun > POLISH_BLOWUP * interior:
+            break  # a set far costlier than the interior point: see POLISH_BLOWUP
         if (
             right
             and run.status in _OWN_STOPS

@@ -104,6 +104,42 @@ def test_a_polish_out_of_iterations_on_the_right_set_is_continued(
     assert abs(short.J - right.J) <= 1e-9 * right.J
 
 
+def test_a_polish_whose_corrections_cycle_ends(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A set tried before from the same start is the same run again: the polish ends."""
+    problem = _problem(request, STANCE_08[0], **STANCE_08[1])
+    x = solve_problem(problem).x
+    cons = Constraints(problem, x)
+    ratio = np.full(cons.n_ineq, 1.0)
+    sets = [np.array([], dtype=int), np.flatnonzero(cons.inequality(x) < 1e-9)]
+    corrections = []
+
+    def cycling(active: np.ndarray, *args: object) -> tuple[np.ndarray, bool]:
+        corrections.append(active)
+        return sets[len(corrections) % 2], False  # never confirmed: A, B, A, B, ...
+
+    monkeypatch.setattr(solver, "check_active", cycling)
+    run, iterations = solver._polished(problem, cons, x, ratio, 1000, 8, sets[0])
+    assert run is None and iterations > 0
+    assert len(corrections) == 2  # A, then B; A again is not run
+
+
+def test_a_polish_far_costlier_than_the_interior_point_ends(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The rods at 0.8 s, stance knee locked: the first polish's corrections reach sets that
+    cost 14-35 times the interior point's J (this path's premise); ending there saves their
+    runs, and the solve reaches the same optimum."""
+    problem = _problem(request, "rod_biped", period=0.8, lock_knee="stance")
+    cut = solve_problem(problem)
+    monkeypatch.setattr(solver, "POLISH_BLOWUP", np.inf)
+    whole = solve_problem(problem)
+    assert cut.info.success and whole.info.success
+    assert abs(cut.J - whole.J) <= 1e-10 * whole.J
+    assert cut.info.iterations < whole.info.iterations
+
+
 def test_forget_drops_the_lagged_curvature(biped: Biped) -> None:
     """After forget() the constraint Hessian is the one a new problem computes."""
     problem = GaitProblem(biped, GaitOptions())
