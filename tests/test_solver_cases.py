@@ -190,6 +190,9 @@ def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
         res = real(*args, **kwargs)  # type: ignore[arg-type]
         res.status = 2  # as if trust-constr's xtol test had stopped it, short of the KKT test
         runs.append(res.fun)
+        # a hair off where it ended: each run starts elsewhere, so no run is the last again
+        # (that one _polished would not repeat at all, its cycle test)
+        res.x = res.x + 1e-12 * len(runs)
         return res
 
     monkeypatch.setattr(solver, "_trust_constr", stalls)
