@@ -98,9 +98,9 @@ RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
 POLISH_ITERATIONS = 40
 POLISH_ROUNDING = 8.0  # a polish may stop at this many sqrt(eps J) of optimality
 # A polish ends, unconfirmed, once a run on a set it has not confirmed ends at this many
-# times the interior point's J: an interior point is feasible, so the optimum near it (the
-# right set's) is no costlier but for the barrier's bias, and a set forced that far above it
-# is no one-row correction from the right one. Of the 342 polishes of
+# times J at its start if that is feasible (an interior point, a warm start): the optimum near
+# a feasible point (the right set's) is no costlier, and a set forced that far above it is no
+# one-row correction from the right one. Of the 342 polishes of
 # benchmarks/bench_options.py's 152 cases and benchmarks/bench_peer.py's 30, no confirmed one
 # passed through a run above 1.03 times it; the one cut is the rods' at 0.8 s with the stance
 # knee locked, whose last 3 of 8 runs (57 iterations) ended 14-35 times above it.
@@ -568,7 +568,9 @@ def _polished(
     if active is None:
         active = guess_active(ratio)
     scaled, iterations = _Scaled(nlp, cons, x, 1e-8), 0
-    interior = 1.0 / scaled.scale  # J at the interior point
+    # J at x where x is feasible (an interior point, a warm start): no bound from an exchange
+    # round's start, which violates the rows at its added times
+    interior = 1.0 / scaled.scale if cons.violation(x) < WARM_VIOLATION else np.inf
     stalled: float | None = None  # J where a polish on the right set stopped on its own test
     tried: set[tuple[bytes, bytes]] = set()  # (start, set) of each run
     for _ in range(rounds):
