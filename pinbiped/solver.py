@@ -568,9 +568,9 @@ def _polished(
     if active is None:
         active = guess_active(ratio)
     scaled, iterations = _Scaled(nlp, cons, x, 1e-8), 0
-    # J at x where x is feasible (an interior point, a warm start): no bound from an exchange
-    # round's start, which violates the rows at its added times
-    interior = 1.0 / scaled.scale if cons.violation(x) < WARM_VIOLATION else np.inf
+    # J at x if x is feasible (an interior point, a warm start): a bound on the right set's J;
+    # none from an exchange round's start, which violates the rows at its added times
+    ceiling = 1.0 / scaled.scale if cons.violation(x) < WARM_VIOLATION else np.inf
     stalled: float | None = None  # J where a polish on the right set stopped on its own test
     tried: set[tuple[bytes, bytes]] = set()  # (start, set) of each run
     for _ in range(rounds):
@@ -592,8 +592,8 @@ def _polished(
         if right and _accepted(run):
             run.active = active
             return run, iterations
-        if not right and run.fun > POLISH_BLOWUP * interior:
-            break  # a set far costlier than the interior point: see POLISH_BLOWUP
+        if not right and run.fun > POLISH_BLOWUP * ceiling:
+            break  # a set far costlier than the feasible start: see POLISH_BLOWUP
         if (
             right
             and run.status in _OWN_STOPS

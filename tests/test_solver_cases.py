@@ -190,8 +190,8 @@ def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
         res = real(*args, **kwargs)  # type: ignore[arg-type]
         res.status = 2  # as if trust-constr's xtol test had stopped it, short of the KKT test
         runs.append(res.fun)
-        # a hair off where it ended: each run starts elsewhere, so no run is the last again
-        # (that one _polished would not repeat at all, its cycle test)
+        # moved a hair off where it ended, so that each run starts somewhere new: the same
+        # start and set again would end the polish by _polished's cycle test instead
         res.x = res.x + 1e-12 * len(runs)
         return res
 
