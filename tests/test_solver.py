@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -53,6 +55,7 @@ def test_polish_is_the_interior_point_optimum_and_kkt(
     assert residual < 1e-6 and worst_sign > -1e-9 and violated <= 1e-8
     monkeypatch.setattr(solver, "POLISH_BARRIER", 0.0)  # one interior-point run to the end
     monkeypatch.setattr(solver, "RESTARTS", 0)  # not started again where it crawls
+    monkeypatch.setattr(solver, "STALL_BARRIER", 0.0)  # nor polished where it stalls
     barrier = solve_problem(problem, x0)
     assert barrier.info.success and "barrier parameter" in barrier.info.message
     assert abs(polished.J - barrier.J) <= 1e-6 * barrier.J
@@ -138,6 +141,32 @@ def test_a_polish_far_costlier_than_the_interior_point_ends(
     assert cut.info.success and whole.info.success
     assert abs(cut.J - whole.J) <= 1e-10 * whole.J
     assert cut.info.iterations < whole.info.iterations
+
+
+def test_a_run_that_stalls_near_the_hand_over_is_polished_there(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The rods at 0.6 s: the interior-point run spends 15 iterations at a barrier
+    parameter of 1.28e-8, short of the hand-over; polished there, the solve reaches the
+    same optimum in fewer iterations than waiting for the next barrier parameter."""
+    problem = _problem(request, ROD_06[0], **ROD_06[1])
+    stalls: list[float] = []
+    stalled = solver._BarrierStop._stalls
+
+    def watched(self: solver._BarrierStop, r: Any, mu: float) -> bool:
+        out = stalled(self, r, mu)
+        if out:
+            stalls.append(mu)
+        return out
+
+    monkeypatch.setattr(solver._BarrierStop, "_stalls", watched)
+    early = solve_problem(problem)
+    assert stalls and min(stalls) > solver.POLISH_BARRIER  # polished before the hand-over
+    monkeypatch.setattr(solver, "STALL_BARRIER", 0.0)
+    late = solve_problem(problem)
+    assert early.info.success and late.info.success
+    assert abs(early.J - late.J) <= 1e-10 * late.J
+    assert early.info.iterations < late.info.iterations
 
 
 def test_forget_drops_the_lagged_curvature(biped: Biped) -> None:
