@@ -47,6 +47,13 @@ def unwhitened() -> contextlib.AbstractContextManager[None]:
     return patched(solver._Scaled, "__init__", identity)
 
 
+@contextlib.contextmanager
+def unpolished() -> Iterator[None]:
+    """No hand-over to a polish, nor a polish where a run stalls: one interior point to the end."""
+    with patched(solver, "POLISH_BARRIER", 0.0), patched(solver, "STALL_BARRIER", 0.0):
+        yield
+
+
 def gauss_newton() -> contextlib.AbstractContextManager[None]:
     """J's Gauss-Newton Hessian instead of the exact one (no RNEA curvature)."""
     return patched(GaitProblem, "hessian", GaitProblem.gauss_newton_hessian)
@@ -64,7 +71,7 @@ def bfgs_hessian() -> contextlib.AbstractContextManager[None]:
 
 VARIANTS: dict[str, Callable[[], contextlib.AbstractContextManager[None]]] = {
     "as shipped": contextlib.nullcontext,
-    "no active-set polish (barrier to 1e-10)": lambda: patched(solver, "POLISH_BARRIER", 0.0),
+    "no active-set polish (barrier to 1e-10)": unpolished,
     "trust-constr's default start (1e-1, 1)": lambda: patched(
         solver, "RUNS", ((True, 1e-8, 300, (0.1, 1.0)), *solver.RUNS[1:])
     ),

@@ -186,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"iterations per {what}, median (max): {', '.join(parts)}")
     grounded = [r["case"] for r in solved if r["ground_rows"]]
     print(
-        f"gaits solved with the ground rows (a knee or the hip below the ground without them): "
+        f"gaits solved with the ground rows (a knee or the hip below the ground without them, or "
+        f"on it from a crouched guess): "
         f"{', '.join(grounded) or 'none'} ({len(grounded)} of {len(solved)}); the lowest knee or "
         f"hip of any gait: {_height(min(r['lowest_point'] for r in solved))}"
     )

@@ -13,8 +13,8 @@ initial guess alone
 random restarts besides the default start, and, with both knees free, the guess crouched
 to each of ``CROUCHES`` of its hip height (``problem.initial_guess(height)``; other
 heights than the default solve's own crouched starts, 0.9 and 0.7, which it tries where a
-joint torque is free, in at most ``CROUCH_BUDGET`` iterations; these are solved with the
-whole budget): the lowest objective of them all is the lowest known.
+joint torque is free, with the ground rows and at most ``CROUCH_BUDGET`` iterations; these
+are solved as any start is): the lowest objective of them all is the lowest known.
 Prints one row per case (the minimised objective, J for the torque, and iterations of each)
 and how many cases each reaches the lowest known on (within 1e-7 relative); exits 1 if the
 default misses one.

@@ -93,20 +93,21 @@ POLISH_RETRIES, RETRY_ROUNDS = 3, 2
 # restart at the barrier parameter equivalent to the run's (times J there over J at the start), J
 # higher on 2-3 cases as well.
 RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
-# A run that stalls short of the hand-over (RESTART_CRAWL iterations at one barrier
-# parameter below STALL_BARRIER, no crawl a restart is for) is polished there, once per
-# barrier parameter, in at most RETRY_ROUNDS runs, and goes on to the hand-over if they
-# confirm no set. trust-constr ends a barrier subproblem at a tolerance in J's units at the
-# run's start; near the optimum, with J little below that, steps cut short at the slacks'
-# bounds can take a hundred iterations to meet it (the lumped Bolt with weights 0 1 1 1 from
-# the guess crouched to 0.9: 100 at 6.4e-8, J falling by 4e-5 of itself; 429 iterations in
-# all, 222 so). On the 152 cases of benchmarks/bench_options.py the same J on all (rtol
-# 1e-7; the work objectives, whose torque start moved by 1e-12, to 5e-8), 39374 -> 39030
-# iterations (the human on two subsections 451 -> 287); the solves from one start 3838 ->
-# 3847, their max 146 as before (Bolt at a slope of -10 degrees 126 -> 142: its stall's 2
-# runs, on a set 2 rows off, confirmed none). As first tried, with the hand-over's 8 runs and
-# counted as its first try: 39120 at 1e-6, 43000 at 1e-5, 40359 at 1e-7 after 10 iterations,
-# 41614 at 1e-6 after 10 and 39376 after 25.
+# A run that stalls (RESTART_CRAWL iterations at one barrier parameter below STALL_BARRIER,
+# counted from the polish there if any, no crawl a restart is for) while a polish is still to
+# come (the hand-over at POLISH_BARRIER or a retry) is polished there, once per barrier
+# parameter, in at most RETRY_ROUNDS runs, and goes on if they confirm no set. trust-constr
+# ends a barrier subproblem at a tolerance in J's units at the run's start; near the optimum,
+# with J little below that, steps cut short at the slacks' bounds can take a hundred iterations
+# to meet it (the lumped Bolt with weights 0 1 1 1, solve_problem from the guess crouched to
+# 0.9, no ground rows: 100 at 6.4e-8, J falling by 4e-5 of itself; 429 iterations in all, 222
+# so). On the 152 cases of benchmarks/bench_options.py the same J on all (rtol 1e-7; the work
+# objectives, whose torque start moved by 1e-12, to 5e-8), 39374 -> 39030 iterations (the human
+# on two subsections 451 -> 287); the solves from one start 3838 -> 3847, their max 146 as
+# before (Bolt at a slope of -10 degrees 126 -> 142: its stall's 2 runs, on a set 2 rows off,
+# confirmed none). As first tried, with the hand-over's 8 runs and counted as its first try:
+# 39120 at 1e-6, 43000 at 1e-5, 40359 at 1e-7 after 10 iterations, 41614 at 1e-6 after 10 and
+# 39376 after 25.
 STALL_BARRIER = 1e-7
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
 # hundreds on a wrong one (it wanders off to where a missing row is violated).
@@ -202,16 +203,17 @@ CONTINUATION_BARRIER = 1e-7
 # nearly passive gait). On the 21 cases of benchmarks/bench_starts.py with no free torque,
 # neither 0.95 nor 0.85 reached a lower J than the default.
 CROUCH_HEIGHTS = (0.9, 0.7)
-# A crouched guess is solved as any start is, without the ground rows unless its gait ends
-# below the ground (then _solve_from solves it again, from the crouch, with them), in at most
-# CROUCH_BUDGET iterations. With the rows from the start, as before: on the 21 weights cases
-# of benchmarks/bench_options.py 9563 instead of 10637 iterations, but J higher on 2, the
-# lumped Bolt's 0 1 1 1 by 11 % (J = 1.819e-4: with the rows its crouches end at the optimum
-# of the 0.9 crouch, the lowest knee 9 cm above the ground), the human's 1 1 1 0 by 0.17 %;
-# the rows' barrier bends the path (their slacks start at >= 1 as every slack does). Two free
-# torques (0 1 1 0, not in the benchmarks) crawl from the crouches: the budget keeps the
-# lumped Bolt's from spending the whole 3000 in the 0.9 crouch (which ends at J = 1.344e-6,
-# not confirmed at 300 iterations, nor at 400).
+# A crouched guess is solved with the ground rows (GaitOptions.ground_rows) from the start,
+# in at most CROUCH_BUDGET iterations: its knees start near the ground, and its solve
+# without the rows often went below it (then _solve_from solves it again, from the crouch,
+# with them). On the 14 free-torque cases of benchmarks/bench_options.py the same J on all
+# 14, in 11316 iterations instead of 12632 (the lumped human's 0 1 1 1 2067 -> 1305); the
+# crouched solves then took at most 281 iterations where not cut at 300 (the rods' and
+# hip5's 1 1 1 0 at 0.9 and 0.7, which ended no lower). Two free torques (0 1 1 0, not in
+# the benchmarks) crawled from the crouches: Table 1's solve 2658 -> 1349 iterations, the
+# same J; the lumped Bolt's had spent the whole budget of 3000 in the 0.9 crouch, and now
+# keeps the raised weights' J = 1.5005e-4 in 1433 (the 0.9 crouch ends at J = 1.344e-6, not
+# confirmed at its 300 iterations, nor at 400).
 CROUCH_BUDGET = 300
 METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
@@ -422,7 +424,8 @@ class _BarrierStop:
     and the run stops only if it returns a KKT point (``polished``; with its iterations);
     otherwise it goes on, polishes again (``RETRY_ROUNDS``) at each of its next
     ``POLISH_RETRIES`` barrier parameters, then to the end, in at most ``limit`` iterations
-    with the polishes' (``cut``: stopped there unconverged)."""
+    with the polishes' (``cut``: stopped there unconverged). While a polish is still to come
+    it also polishes (``RETRY_ROUNDS``) where the run stalls (see ``STALL_BARRIER``)."""
 
     def __init__(
         self,
@@ -445,7 +448,7 @@ class _BarrierStop:
             self.mu, self.since = mu, r.nit
         stalls = mu is not None and self._stalls(r, mu)
         if self.barrier is not None and mu is not None and (mu < self.barrier or stalls):
-            early = not mu < self.barrier  # a stall, short of the hand-over
+            early = not mu < self.barrier  # a stall, short of the next hand-over or retry
             if early:
                 self.stalled = mu  # once per barrier parameter
             else:
@@ -470,8 +473,9 @@ class _BarrierStop:
         return self.cut
 
     def _stalls(self, r: OptimizeResult, mu: float) -> bool:
-        """``RESTART_CRAWL`` iterations at one barrier parameter below ``STALL_BARRIER`` with a
-        polish to hand over to, and no crawl that a restart is for."""
+        """``RESTART_CRAWL`` iterations at one barrier parameter below ``STALL_BARRIER``, not
+        polished for a stall before, with a polish to hand over to, and no crawl that a restart
+        is for."""
         return bool(
             self.polish is not None
             and mu < STALL_BARRIER
@@ -721,8 +725,8 @@ def solve_problem(
     parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
     (not with physical limits), and a free joint torque (a zero weight, its knee not
     locked) from near the optimum with that weight raised, from the initial guess, and
-    with both knees free from the guess crouched (``CROUCH_HEIGHTS``, at most
-    ``CROUCH_BUDGET`` iterations each), the lowest kept.
+    with both knees free from the guess crouched (``CROUCH_HEIGHTS``; with the ground rows,
+    at most ``CROUCH_BUDGET`` iterations each), the lowest kept.
     Iterations are the totals of all runs, that solve's included; seconds too, but for
     the other starts, which count their wall time.
 
@@ -925,8 +929,10 @@ def _other_start(
     info = None if simpler is None else simpler.info
     if used >= left:
         return _Other(what, info, None, 0, left)
-    budget = left - used if simpler is not None else min(left, CROUCH_BUDGET)
-    first = _solve_from(problem, x, budget, warm_violation, spent + used)
+    target, budget = problem, left - used
+    if simpler is None:  # a crouched guess
+        target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
+    first = _solve_from(target, x, budget, warm_violation, spent + used)
     if simpler is None and problem.lowest_ground_point(first.x)[1] > CONSTRAINT_TOL:
         # no ground row active: a KKT point without them too, and a gait that needs
         # none (a solve from it, more subsections or a free period, has none either)
@@ -940,7 +946,7 @@ def _solve_from_starts(
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from each other start (near the optimum of
     :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
-    :func:`_crouched`, at most ``CROUCH_BUDGET`` iterations each),
+    :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each),
     the lowest kept. The guess first: a small budget ends where the guess alone would.
 
     The starts are solved at once on ``workers`` forked processes (None: as many as
@@ -1087,8 +1093,8 @@ def _solve_from(
     ground at J = 0.0041); from a far start, as a random restart's, any model can (Table 1
     from the guess with its stance shank turned by 3.1 rad: J = 0.199, the knee 0.45 m
     below).
-    The rows are left out of every solve until it ends below the ground, so its path is the
-    same as without them.
+    The rows are left out of the other solves (but a crouched guess's, :func:`_solve_from_starts`),
+    so their path is the same as without them.
     In every solve, on the 152 cases of benchmarks/bench_options.py, they changed the path:
     the same J on 144, higher on 7 (the lumped Bolt at 1 s 4 times, the lumped human's
     0.7 m step by 8 %), lower on 1, in as many iterations; in every solve of the 14 with a

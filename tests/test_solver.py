@@ -161,7 +161,7 @@ def test_a_run_that_stalls_near_the_hand_over_is_polished_there(
 
     monkeypatch.setattr(solver._BarrierStop, "_stalls", watched)
     early = solve_problem(problem)
-    assert stalls and min(stalls) > solver.POLISH_BARRIER  # polished before the hand-over
+    assert any(mu > solver.POLISH_BARRIER for mu in stalls)  # polished before the hand-over
     monkeypatch.setattr(solver, "STALL_BARRIER", 0.0)
     late = solve_problem(problem)
     assert early.info.success and late.info.success

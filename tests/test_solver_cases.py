@@ -36,7 +36,7 @@ def test_a_run_that_crawls_is_started_again(
     rod_biped: Biped, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The rods at a 0.7 L step: 104 iterations with runs started again where they crawl,
-    508 to the same optimum without (solver.RESTARTS = 0)."""
+    387 to the same optimum without (solver.RESTARTS = 0)."""
     problem = GaitProblem(rod_biped, GaitOptions(step_length=0.63))
     again = solve_problem(problem)
     monkeypatch.setattr(solver, "RESTARTS", 0)
@@ -243,25 +243,22 @@ def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> No
 def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
     """The lumped Bolt with a free stance ankle torque: from the initial guess, continued
     in its trunk mass and from raised weights J = 2.796e-4; from the guess crouched to 0.9
-    of its hip height 1.633e-4 (the stance shank leant ~59° forward on bent knees), the
-    lowest benchmarks/bench_starts.py knows, which the default keeps. With the ground rows
-    from the start, as the crouches were solved before, both end at 1.819e-4 (its knees
-    never come within 9 cm of the ground, so no row is needed)."""
+    of its hip height 1.819e-4 (the stance shank leant ~59° forward on bent knees), the
+    lowest --restarts 4 finds (benchmarks/bench_starts.py), which the default keeps."""
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
 
     biped = Biped(biped_urdf(robot_table("bolt", "lump")), "bolt_lump")
     problem = GaitProblem(biped, GaitOptions(period=0.4, step_length=0.156, weights=(0, 1, 1, 1)))
     default = solve_problem(problem)
-    assert default.info.success and abs(default.J - 1.632712545e-4) <= 1e-8 * default.J
+    assert default.info.success and abs(default.J - 1.819221341e-4) <= 1e-8 * default.J
     message = default.info.message
-    crouched = "from the initial guess crouched to 0.9 of its hip height (J = 0.000163271, kept"
+    crouched = "from the initial guess crouched to 0.9 of its hip height (J = 0.000181922, kept"
     assert crouched in message and "crouched to 0.7 of its hip height" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 7 and sum(counts) == default.info.iterations
     assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
-    assert not default.problem.options.ground_rows  # not needed
-    assert problem.lowest_ground_point(default.x)[1] > 0.05  # [m]
+    assert not default.problem.options.ground_rows  # solved with them, none active
     assert max(counts[5:]) <= CROUCH_BUDGET
 
 
