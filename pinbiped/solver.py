@@ -105,7 +105,10 @@ RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
 # objectives, whose torque start moved by 1e-12, to 5e-8), 39374 -> 39030 iterations (the human
 # on two subsections 451 -> 287); the solves from one start 3838 -> 3847, their max 146 as
 # before (Bolt at a slope of -10 degrees 126 -> 142: its stall's 2 runs, on a set 2 rows off,
-# confirmed none). As first tried, with the hand-over's 8 runs and counted as its first try:
+# confirmed none); benchmarks/bench_starts.py 9131 -> 8968, the default's J the same on all 25;
+# benchmarks/bench_physical.py the same J, the human with every limit 1236 -> 1700 and Bolt with
+# friction 168 -> 160; without restarts (benchmarks/bench_steps.py --restarts 0) 4989 -> 5072.
+# As first tried, with the hand-over's 8 runs and counted as its first try:
 # 39120 at 1e-6, 43000 at 1e-5, 40359 at 1e-7 after 10 iterations, 41614 at 1e-6 after 10 and
 # 39376 after 25.
 STALL_BARRIER = 1e-7
