@@ -96,7 +96,13 @@ def _finished(out: Path) -> list[Path]:
 def test_resume_after_an_interruption_gives_the_same_atlas(atlas: Path, tmp_path: Path) -> None:
     out = tmp_path / "a"
     cmd = [sys.executable, "-m", "pinbiped.atlas", *GRID, "--workers", "1", "--out", str(out)]
-    run = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    run = subprocess.Popen(
+        cmd,
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # if pytest runs as `&`
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(_finished(out)) < 3:
         time.sleep(0.05)

@@ -118,6 +118,7 @@ def test_ctrl_c_leaves_pool_workers_quiet() -> None:
         text=True,
         timeout=60,
         start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # if pytest runs as `&`
     )
     assert proc.stdout.split() == ["parent", "interrupted"] * 20, proc.stderr
     assert "Traceback" not in proc.stderr, proc.stderr
