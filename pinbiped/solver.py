@@ -218,6 +218,21 @@ CROUCH_HEIGHTS = (0.9, 0.7)
 # keeps the raised weights' J = 1.5005e-4 in 1433 (the 0.9 crouch ends at J = 1.344e-6, not
 # confirmed at its 300 iterations, nor at 400).
 CROUCH_BUDGET = 300
+# The crouch at this hip height is solved without the ground rows too, from the same
+# guess (in at most CROUCH_BUDGET iterations of its own), where its solve with them
+# converged with none active; the lower that converges above the ground is kept. The rows'
+# barrier bends the path even where no row binds at the end: the lumped Bolt with weights
+# 0 1 1 1 (bench_starts) reaches J = 1.8192e-4 from both crouches with them, 1.6327e-4
+# without (its knees 9 cm above the ground), the lowest known. Of the 30 crouches of 15
+# free-torque cases (bench_options' 14 and the lumped Bolt's 0 1 1 1 at the CLI's default
+# step), 23 converged with no row active; solved again without the rows, lower on 3 (the
+# lumped Bolt's 0 1 1 1 at both heights, the human's 1 1 1 0 at 0.9: 304.11 against
+# 304.61), higher on 5, below the ground on 3, the same on 12: 0.9 alone finds both lower
+# optima. Solved without the rows alone, the lumped Bolt at the CLI's default step ended
+# 8.5 times higher (git log --grep "ground rows again"). On bench_options: J lower on those
+# 2, higher on none, in 40250 iterations instead of 39030 (both heights so: 41520);
+# bench_starts 25 of 25 cases at the lowest known (24 before) in 9410 instead of 8968.
+ROWLESS_CROUCH = 0.9
 METHOD = "scipy.optimize.minimize(method='trust-constr')"  # SolverInfo.method of a solve
 MANY_ROWS = 150  # inequalities: above, trust-constr factorises sparse (3x faster at ~350)
 _Problem = GaitProblem | FreePeriodProblem | WorkProblem
@@ -729,7 +744,8 @@ def solve_problem(
     (not with physical limits), and a free joint torque (a zero weight, its knee not
     locked) from near the optimum with that weight raised, from the initial guess, and
     with both knees free from the guess crouched (``CROUCH_HEIGHTS``; with the ground rows,
-    at most ``CROUCH_BUDGET`` iterations each), the lowest kept.
+    at most ``CROUCH_BUDGET`` iterations each, and at ``ROWLESS_CROUCH`` without them too
+    where none ends active), the lowest kept.
     Iterations are the totals of all runs, that solve's included; seconds too, but for
     the other starts, which count their wall time.
 
@@ -920,10 +936,12 @@ def _other_start(
     left: int,
     warm_violation: float,
     spent: int,
+    rowless: bool = False,
 ) -> _Other | None:
     """The solve from one other start of :func:`_solve_from_starts` with ``left`` iterations
     (``spent`` before it: the advice of one that does not converge is about the whole
-    budget). None if the approach gives no start."""
+    budget); a crouched guess's with the ground rows, and (``rowless``) without them too
+    where none ends active (:func:`_rowless`). None if the approach gives no start."""
     start = approach(problem, left)
     if start is None:
         return None
@@ -940,7 +958,41 @@ def _other_start(
         # no ground row active: a KKT point without them too, and a gait that needs
         # none (a solve from it, more subsections or a free period, has none either)
         first = Solution(problem, first.x, first.info)
+        if rowless and first.info.success:
+            first = _rowless(problem, x, first, left - used, warm_violation, spent + used)
     return _Other(what, info, _Solved.of(first), budget, left)
+
+
+def _rowless(
+    problem: GaitProblem,
+    x: np.ndarray,
+    grounded: Solution,
+    left: int,
+    warm_violation: float,
+    spent: int,
+) -> Solution:
+    """A crouched guess ``x`` solved without the ground rows too (``ROWLESS_CROUCH``), in at
+    most ``CROUCH_BUDGET`` of the ``left`` iterations, its ``grounded`` solve having
+    converged with none active: the lower of the two that converged above the ground, both
+    solves' iterations counted."""
+    used = grounded.info.iterations
+    budget = min(CROUCH_BUDGET, left - used)
+    if budget < 1:
+        return grounded
+    free = _solve_once(problem, x, budget, warm_violation, spent + used)
+    lower = above_ground(problem, free.x) and improves(*_kept(free), *_kept(grounded))
+    kept = free if lower else grounded
+    how = "" if free.info.success else ", not converged"
+    how += "" if above_ground(problem, free.x) else ", below the ground"
+    info = replace(
+        kept.info,
+        message=f"{kept.info.message}; the crouch solved without the ground rows too: "
+        f"J = {free.J:.6g}{how} (with them {grounded.J:.6g}), in {free.info.iterations} "
+        f"iterations (counted{', kept: the lower' if lower else ''})",
+        iterations=used + free.info.iterations,
+        seconds=grounded.info.seconds + free.info.seconds,
+    )
+    return Solution(problem, kept.x, info)
 
 
 def _solve_from_starts(
@@ -949,8 +1001,9 @@ def _solve_from_starts(
     """:func:`_solve_fixed` of a biped with extra masses or a free joint torque: from the
     initial guess, then with the budget left from each other start (near the optimum of
     :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
-    :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each),
-    the lowest kept. The guess first: a small budget ends where the guess alone would.
+    :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each,
+    one also without them, :func:`_rowless`), the lowest kept. The guess first: a small
+    budget ends where the guess alone would.
 
     The starts are solved at once on ``workers`` forked processes (None: as many as
     there are free cores, :func:`~pinbiped.processes.free_cores`), each with the whole
@@ -962,10 +1015,13 @@ def _solve_from_starts(
     begin = time.perf_counter()
     free = bool(problem.options.free_joints.any())
     crouch = free and problem.options.lock_knee == "none"  # a crouch bends both knees
-    approaches: list[Callable[[GaitProblem, int], _Start | None]] = [
-        *([_continued] if problem.biped.extra_links else []),
-        *([_raised] if free else []),
-        *(partial(_crouched, height=h) for h in (CROUCH_HEIGHTS if crouch else ())),
+    approaches: list[tuple[Callable[[GaitProblem, int], _Start | None], bool]] = [
+        *([(_continued, False)] if problem.biped.extra_links else []),
+        *([(_raised, False)] if free else []),
+        *(
+            (partial(_crouched, height=h), h == ROWLESS_CROUCH)
+            for h in (CROUCH_HEIGHTS if crouch else ())
+        ),
     ]
 
     def solve_guess() -> _Solved:
@@ -973,7 +1029,7 @@ def _solve_from_starts(
 
     tasks: list[Callable[[], _Solved | _Other | None]] = [
         solve_guess,
-        *(partial(_other_start, problem, a, maxiter, warm_violation, 0) for a in approaches),
+        *(partial(_other_start, problem, a, maxiter, warm_violation, 0, r) for a, r in approaches),
     ]
     workers = free_cores() if workers is None else min(workers, free_cores())
     ahead = forked_map(tasks, workers) if workers > 1 else [None] * len(tasks)
@@ -982,13 +1038,13 @@ def _solve_from_starts(
     spent, solved, best = guess.info.iterations, [guess.info], guess
     ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
     out_of_budget = ""
-    for approach, other in zip(approaches, ahead[1:], strict=True):
+    for (approach, rowless), other in zip(approaches, ahead[1:], strict=True):
         if spent >= maxiter:
             out_of_budget = "; no budget was left for the other starts"
             break
         left = maxiter - spent
         if not (isinstance(other, _Other) and other.same_path(left)):
-            other = _other_start(problem, approach, left, warm_violation, spent)
+            other = _other_start(problem, approach, left, warm_violation, spent, rowless)
         if other is None:
             continue
         if other.simpler is not None:

@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 import pytest
@@ -243,23 +244,29 @@ def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> No
 def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
     """The lumped Bolt with a free stance ankle torque: from the initial guess, continued
     in its trunk mass and from raised weights J = 2.796e-4; from the guess crouched to 0.9
-    of its hip height 1.819e-4 (the stance shank leant ~59° forward on bent knees), the
-    lowest --restarts 4 finds (benchmarks/bench_starts.py), which the default keeps."""
+    of its hip height with the ground rows 1.819e-4, and (none active there) from the same
+    crouch without them 1.633e-4 (the stance shank leant ~59° forward on bent knees, 9 cm
+    above the ground), the lowest that benchmarks/bench_starts.py knows, which the default
+    keeps. The 0.7 crouch, with the rows alone (``ROWLESS_CROUCH``), ends at 1.819e-4."""
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
 
     biped = Biped(biped_urdf(robot_table("bolt", "lump")), "bolt_lump")
     problem = GaitProblem(biped, GaitOptions(period=0.4, step_length=0.156, weights=(0, 1, 1, 1)))
     default = solve_problem(problem)
-    assert default.info.success and abs(default.J - 1.819221341e-4) <= 1e-8 * default.J
+    assert default.info.success and abs(default.J - 1.632712545e-4) <= 1e-8 * default.J
     message = default.info.message
-    crouched = "from the initial guess crouched to 0.9 of its hip height (J = 0.000181922, kept"
-    assert crouched in message and "crouched to 0.7 of its hip height" in message
+    crouched = "from the initial guess crouched to 0.9 of its hip height (J = 0.000163271, kept"
+    assert crouched in message
+    assert "crouched to 0.7 of its hip height (J = 0.000181922)" in message
+    rowless = "without the ground rows too: J = 0.000163271 (with them 0.000181922)"
+    assert rowless in message and "(counted, kept: the lower)" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
     assert len(counts) == 7 and sum(counts) == default.info.iterations
     assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
-    assert not default.problem.options.ground_rows  # solved with them, none active
-    assert max(counts[5:]) <= CROUCH_BUDGET
+    assert not default.problem.options.ground_rows
+    assert default.problem.lowest_ground_point(default.x)[1] > 0.05  # [m]
+    assert counts[5] <= 2 * CROUCH_BUDGET and counts[6] <= CROUCH_BUDGET  # both forms at 0.9
 
 
 def test_a_crouched_optimum_on_the_ground_keeps_the_ground_rows() -> None:
@@ -277,6 +284,25 @@ def test_a_crouched_optimum_on_the_ground_keeps_the_ground_rows() -> None:
     assert "from the initial guess crouched to 0.9 of its hip height (J = 53.1572, kept" in message
     assert default.problem.options.ground_rows
     assert abs(default.problem.lowest_ground_point(default.x)[1]) <= solver.CONSTRAINT_TOL
+    assert "without the ground rows too" not in message  # a row active: not solved so
+
+
+def test_a_crouch_without_the_ground_rows_is_kept_only_above_the_ground(biped: Biped) -> None:
+    """Table 1 with a free stance ankle torque, from the guess crouched to 0.9 of its hip
+    height: with the ground rows J = 0.1423, none active; without them, from the same
+    crouch, 0.4134 with the swing knee 9 cm below the ground. The grounded solve is kept,
+    both counted."""
+    problem = GaitProblem(biped, GaitOptions(weights=(0.0, 1.0, 1.0, 1.0)))
+    crouch = partial(solver._crouched, height=solver.ROWLESS_CROUCH)
+    grounded = solver._other_start(problem, crouch, 3000, solver.WARM_VIOLATION, 0)
+    other = solver._other_start(problem, crouch, 3000, solver.WARM_VIOLATION, 0, True)
+    assert grounded is not None and other is not None
+    assert grounded.first is not None and other.first is not None
+    one, both = grounded.first.info, other.first.info
+    assert one.success and both.success and np.array_equal(grounded.first.x, other.first.x)
+    ended = r"rows too: J = 0\.413\d*, below the ground \(with them 0\.142\d*\), in (\d+) "
+    found = re.search(ended + r"iterations \(counted\)", both.message)
+    assert found and both.iterations == one.iterations + int(found[1]) > one.iterations
 
 
 def test_a_crouched_guess_is_cut_at_its_budget(
