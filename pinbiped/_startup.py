@@ -36,12 +36,19 @@ from types import FrameType
 _QUIET_EXIT = {"view": 0}  # the live view ends on a signal with 0; the others with 130
 
 
+def module_run() -> str | None:
+    """The module that ``python -m`` runs (its name as typed), None without ``-m``."""
+    argv = getattr(sys, "orig_argv", [])
+    if "-m" not in argv:
+        return None
+    return argv[argv.index("-m") + 1] if argv.index("-m") + 1 < len(argv) else ""
+
+
 def _command() -> str | None:
     """The pinbiped command being started with ``python -m``, if that is what runs."""
-    argv = getattr(sys, "orig_argv", [])
-    if sys.argv[:1] != ["-m"] or "-m" not in argv:
+    name = module_run()
+    if sys.argv[:1] != ["-m"] or name is None:
         return None
-    name = argv[argv.index("-m") + 1] if argv.index("-m") + 1 < len(argv) else ""
     return name.split(".", 1)[1] if name.startswith("pinbiped.") else None
 
 

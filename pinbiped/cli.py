@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
 
+from ._startup import module_run
 from .adjustments import AXIS_TOLERANCE, MIRROR_TOLERANCE, Tolerances
 from .errors import InputError
 
@@ -149,7 +150,8 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
     traceback. So does any exception after a signal arrived: a library may turn the
     KeyboardInterrupt into another error (NumPy's comparison of structured arrays, as in
     ``np.unique(axis=0)``, raises a TypeError in its place). Every file is renamed into
-    place whole, so what was written is complete.
+    place whole, so what was written is complete. Run as ``python -m PROG``, the command
+    then ignores SIGINT and SIGTERM while Python exits (:func:`_finished`).
     """
 
     def wrap(main: _Main) -> _Main:
@@ -159,16 +161,18 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
             take_signals()
             try:
                 with interruptible():
-                    return main(argv)
+                    status = main(argv)
             except KeyboardInterrupt:
                 if not interrupted:
-                    return interrupted
+                    return _finished(prog, interrupted)
+                status = _interrupted(prog, interrupted)
             except Exception:
                 if not _received:
                     raise
                 # a signal's KeyboardInterrupt another error took the place of: 130 even
                 # where an interruption is the normal end (view), as it came in the middle
-            return _interrupted(prog, interrupted or 130)
+                status = _interrupted(prog, interrupted or 130)
+            return _finished(prog, status)
 
         return run
 
@@ -202,6 +206,19 @@ _received: list[int] = []  # the signals that arrived since the command began
 def _interrupted(prog: str, status: int) -> int:
     """Print that ``prog`` was interrupted, on stderr; return ``status``."""
     print(f"{prog}: interrupted (any file written is complete)", file=sys.stderr)
+    return status
+
+
+def _finished(prog: str, status: int) -> int:
+    """``status``; in ``python -m PROG``, SIGINT and SIGTERM are ignored from here on: the
+    command is done and its files are written, and a signal while Python exits would
+    otherwise end it with the start-up handler's "nothing written" (see
+    ``pinbiped._startup``) or, once Python has restored the default handlers, be killed
+    by it (status -15 instead of ``status``)."""
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread and module_run() == prog:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return status
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -54,16 +55,36 @@ def test_sigterm_at_any_time_leaves_a_complete_file_or_none(tmp_path: Path) -> N
     # A slow case (uniform rods, T = 1.0 s: several hundred iterations), stopped midway.
     rod = Path(__file__).resolve().parent.parent / "urdf" / "biped4_rod.urdf"
     args = ["--out", str(out), "--urdf", str(rod), "--period", "1.0", "--quiet"]
-    proc = subprocess.Popen([sys.executable, "-m", "pinbiped.optimize", *args])
+    command = [sys.executable, "-m", "pinbiped.optimize", *args]
+    proc = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     time.sleep(5.0)
     proc.send_signal(signal.SIGTERM)
-    code = proc.wait(timeout=120)
-    assert code in (130, -signal.SIGTERM, 0, 1)  # interrupted (or, on a fast machine, done)
+    _, err = proc.communicate(timeout=120)
+    # interrupted (or killed before Python ran pinbiped's first line), or, on a fast
+    # machine, done: a signal after the write is ignored (cli._finished), not a -15
+    assert proc.returncode in (130, -signal.SIGTERM, 0, 1), err
     assert sorted(p.name for p in out.iterdir()) == ["gait.json"]
-    if code in (130, -signal.SIGTERM):
-        assert (out / "gait.json").read_bytes() == before
+    if proc.returncode == -signal.SIGTERM or ("written" in err and "complete" not in err):
+        assert (out / "gait.json").read_bytes() == before  # "nothing written", "no gait.json"
     else:
-        Gait.read(out / "gait.json")  # a new, complete file
+        Gait.read(out / "gait.json")  # a complete file, new (or the previous one)
+
+
+def test_a_signal_after_a_command_is_done_is_ignored(tmp_path: Path) -> None:
+    """Once a command's main has returned (its files written), ``python -m`` ignores
+    SIGINT and SIGTERM while Python exits: the start-up handler would otherwise say
+    "nothing written" and exit 130, and the default one kill it (-15)."""
+    (tmp_path / "sitecustomize.py").write_text(
+        "import atexit, signal, sys\n"
+        "atexit.register(lambda: sys.stderr.write(\n"
+        "    f'ignored {[signal.getsignal(s) == signal.SIG_IGN for s in (2, 15)]}'\n"
+        "))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    command = [sys.executable, "-m", "pinbiped.make_urdf", str(tmp_path / "b.urdf"), "--quiet"]
+    proc = subprocess.run(command, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.endswith("ignored [True, True]"), proc.stderr  # SIGINT, SIGTERM
 
 
 def test_failed_write_leaves_the_previous_file(
