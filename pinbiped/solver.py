@@ -737,7 +737,8 @@ def solve_problem(
     polishes run in trust-constr's callback, so no iteration is repeated).
     Unless ``x0`` is given, the work objectives start from the torque optimum (and from
     the initial guess, the lower kept), a free period from the optimum at its start
-    period, more subsections from the optimum on one subsection, a biped with extra
+    period, M subsections from the optimum on M / p (p the least prime factor of M:
+    the finest coarser space, which M's contains; down to one), a biped with extra
     masses (``Biped.extra_links``: a hip mass, a lumped trunk) from a continuation in
     them (``EXTRA_MASS_STEPS``, at the check times alone, each lighter model to a barrier
     parameter of ``CONTINUATION_BARRIER``) and from the initial guess, the lower kept
@@ -1367,9 +1368,17 @@ def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, n
         # the guess, to the same J.
         what, simpler = f"the fixed period T = {opt.period:g} s", replace(opt, period_bounds=None)
     elif opt.segments > 1 and opt.period_bounds is None:
-        # From the optimum on one subsection, which the finer space contains (the start
-        # has its J; C³ at the inner knots, as a septic is C∞).
-        what, simpler = "one subsection", replace(opt, segments=1)
+        # From the optimum on M / p subsections, p the least prime factor of M (4 from 2,
+        # 2 and 3 from 1): the finest coarser space that the finer one contains (its knots
+        # are among M's, and a septic is C∞), so the start has its J and J never rises
+        # along 1, 2, 4. From one subsection the lumped human's 4 ended at J = 1078.16,
+        # above its 2's 1037.63; from 2, at 1013.77, the lowest 4 random restarts found.
+        # The 4 subsections of benchmarks/bench_options.py's other 6 models: the same J,
+        # in 1374 iterations instead of 1024.
+        m = opt.segments
+        coarser = m // next(p for p in range(2, m + 1) if m % p == 0)
+        what = "one subsection" if coarser == 1 else f"{coarser} subsections"
+        simpler = replace(opt, segments=coarser)
     else:
         return None
     solution = solve_problem(GaitProblem(problem.biped, simpler), None, maxiter)

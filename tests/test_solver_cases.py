@@ -371,10 +371,31 @@ def test_a_finer_solve_keeps_the_ground_rows_its_start_needed(hip5_biped: Biped)
     assert sol.info.success and sol.problem.options.ground_rows
     assert "started from the optimum of one subsection, with the ground rows" in sol.info.message
     assert "solved with the ground rows, as" not in sol.info.message  # no solve without them
-    # 1638 here: 1414 of them the one-subsection solve's from its five starts (the guess,
-    # the continuation in the mass, the raised weights and two crouched guesses)
+    # 1314 here: 1135 of them the one-subsection solve's from its five starts (the guess,
+    # the continuation in the mass, the raised weights and two crouched guesses, the one
+    # at 0.9 with and without the rows)
     assert sol.info.iterations <= 1700 and abs(sol.J - 0.002698555) < 1e-8
     assert sol.problem.lowest_ground_point(sol.x)[1] > 0.2
+
+
+def test_four_subsections_start_from_two() -> None:
+    """The lumped human on 4 subsections starts from its optimum on 2 (which starts from
+    1): from one subsection it ended at J = 1078.16, above the 2 subsections' 1037.63;
+    from 2 it ends at 1013.77, the lowest that 4 random restarts find
+    (benchmarks/bench_starts.py). The 2 subsections' solve is counted."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
+    options = GaitOptions(period=0.6, step_length=0.6, segments=2)
+    two = solve_problem(GaitProblem(biped, options))
+    four = solve_problem(GaitProblem(biped, replace(options, segments=4)))
+    assert two.info.success and four.info.success
+    assert "started from the optimum of one subsection" in two.info.message
+    assert "started from the optimum of 2 subsections" in four.info.message
+    assert abs(two.J - 1037.634561) < 1e-5 and abs(four.J - 1013.772130) < 1e-5
+    counts = [int(c) for c in four.info.message.rsplit(": ", 1)[1].split(", ")]
+    assert counts[0] == two.info.iterations and sum(counts) == four.info.iterations
 
 
 def test_a_locked_knee_is_no_free_torque(biped: Biped) -> None:
