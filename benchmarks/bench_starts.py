@@ -5,8 +5,9 @@
 For each case (the lumped human at several periods and step lengths, a 5 kg hip mass, the
 lumped Bolt, the uniform rods and Table 1 at long periods; and cases of
 benchmarks/bench_options.py where ``--restarts 4`` once found a lower optimum than the
-default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work), in a fresh
-worker process: the
+default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work; and the
+human's weights 1 1 1 0, where a crouch without the ground rows found a lower one), in a
+fresh worker process: the
 default solve (the CLI's: default start, default iteration limit), the solve from the
 initial guess alone
 (``solve_problem(problem, problem.initial_guess())``), ``solve_best`` with K seeded
@@ -56,8 +57,25 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
             ("bolt_lump", {"period": 0.4, "step_length": 0.156}),
         )
     },
+    "human weights 1 1 1 0": (
+        "human",
+        {"period": 0.6, "step_length": 0.6, "weights": (1, 1, 1, 0)},
+    ),
     "table1 work": ("table1", {"period": 0.6, "step_length": 0.35, "objective": "work"}),
     "human_lump work": ("human_lump", {"period": 0.6, "step_length": 0.6, "objective": "work"}),
+    # Where the 4 random restarts went lower than the default on benchmarks/bench_options.py
+    # (all 152 cases probed, 2026-12-25): those cases as there.
+    "human_lump segments 4": ("human_lump", {"period": 0.6, "step_length": 0.6, "segments": 4}),
+    "bolt_lump T 1.3": ("bolt_lump", {"period": 1.3, "step_length": 0.156}),
+    "rod cot": ("rod", {"period": 0.6, "step_length": 0.35, "objective": "cot"}),
+    **{
+        f"{model} {objective}": (
+            model,
+            {"period": 0.4, "step_length": 0.156, "objective": objective},
+        )
+        for model in ("bolt", "bolt_lump")
+        for objective in ("work", "cot")
+    },
 }
 SAME = 1e-7  # relative: the same optimum
 CROUCHES = (0.95, 0.85, 0.8)  # hip heights of the crouched starts, of the straight-legged

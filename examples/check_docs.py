@@ -3,7 +3,7 @@
     python examples/check_docs.py --check           # exit 1 listing every number that is off
     python examples/check_docs.py --write           # rewrite them from fresh runs
     python examples/check_docs.py --check --only human,bolt
-    python examples/check_docs.py --check --tables  # also the benchmarks' tables (~30 min)
+    python examples/check_docs.py --check --tables  # also the benchmarks' tables (1-2 hours)
     python examples/check_docs.py --write --tables --seconds --only peer,peer-summary
 
 Four kinds of quotes are covered (``reproduction``: docs/REPRODUCTION.md, which
@@ -742,6 +742,8 @@ TABLES = (
     Table("steps-once", "README.md", "python benchmarks/bench_steps.py --restarts 0"),
     Table("steps", "README.md", "python benchmarks/bench_steps.py"),
     Table("starts", "README.md", "python benchmarks/bench_starts.py"),
+    Table("restarts-lower", "README.md", "python benchmarks/bench_restarts.py"),
+    Table("restarts-summary", "README.md", "python benchmarks/bench_restarts.py"),
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("physical", "README.md", "python benchmarks/bench_physical.py"),
@@ -993,7 +995,9 @@ def main(argv: list[str] | None = None) -> int:
     mode.add_argument("--write", action="store_true", help="rewrite the docs from fresh runs")
     parser.add_argument("--only", help="comma-separated names of sources and blocks to run")
     parser.add_argument(
-        "--tables", action="store_true", help="also rerun the benchmarks' tables (~30 min)"
+        "--tables",
+        action="store_true",
+        help="also rerun the benchmarks' tables (over an hour on 2 cores)",
     )
     parser.add_argument(
         "--seconds",
