@@ -151,7 +151,7 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
     KeyboardInterrupt into another error (NumPy's comparison of structured arrays, as in
     ``np.unique(axis=0)``, raises a TypeError in its place). Every file is renamed into
     place whole, so what was written is complete. Run as ``python -m PROG``, the command
-    then ignores SIGINT and SIGTERM while Python exits (:func:`_finished`).
+    then ignores SIGINT and SIGTERM while Python exits (``_finished``).
     """
 
     def wrap(main: _Main) -> _Main:
