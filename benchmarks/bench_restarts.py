@@ -27,7 +27,7 @@ SAME = 1e-7  # relative: the same optimum (as benchmarks/bench_starts.py)
 
 
 def run(job: tuple[tuple[str, str, dict[str, Any]], int]) -> dict[str, Any]:
-    """The default and the restarts of one case: (objective, converged, iterations) each."""
+    """The default and the restarts of one case: (objective, converged) each."""
     from pinbiped import GaitOptions, GaitProblem, PinbipedError
     from pinbiped.solver import solve_problem
 
@@ -39,7 +39,7 @@ def run(job: tuple[tuple[str, str, dict[str, Any]], int]) -> dict[str, Any]:
     solved = [solve_problem(problem, x0) for x0 in [None, *problem.random_starts(restarts)]]
     return {
         "case": name,
-        "solves": [(s.objective, s.info.success, s.info.iterations) for s in solved],
+        "solves": [(s.objective, s.info.success) for s in solved],
     }
 
 
@@ -59,8 +59,8 @@ def main(argv: list[str] | None = None) -> int:
         for row in pool.imap(run, todo):
             if "error" in row:
                 continue  # refused by GaitOptions, as bench_options.py reports
-            (default, ok, _), *others = row["solves"]
-            found = [j for j, converged, _ in others if converged]
+            (default, ok), *others = row["solves"]
+            found = [j for j, converged in others if converged]
             better = [j for j in found if not ok or j < default * (1 - SAME)]
             if better:
                 lower.append(row["case"])

@@ -63,8 +63,8 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
     ),
     "table1 work": ("table1", {"period": 0.6, "step_length": 0.35, "objective": "work"}),
     "human_lump work": ("human_lump", {"period": 0.6, "step_length": 0.6, "objective": "work"}),
-    # Where the 4 random restarts went lower than the default on benchmarks/bench_options.py
-    # (all 152 cases probed, 2026-12-25): those cases as there.
+    # Where benchmarks/bench_restarts.py found a restart lower than the default (the lumped
+    # human's 4 subsections before they started from 2): those cases of bench_options.py.
     "human_lump segments 4": ("human_lump", {"period": 0.6, "step_length": 0.6, "segments": 4}),
     "bolt_lump T 1.3": ("bolt_lump", {"period": 1.3, "step_length": 0.156}),
     "rod cot": ("rod", {"period": 0.6, "step_length": 0.35, "objective": "cot"}),

@@ -41,7 +41,8 @@ def module_run() -> str | None:
     argv = getattr(sys, "orig_argv", [])
     if "-m" not in argv:
         return None
-    return argv[argv.index("-m") + 1] if argv.index("-m") + 1 < len(argv) else ""
+    after = argv[argv.index("-m") + 1 :]
+    return after[0] if after else ""
 
 
 def _command() -> str | None:

@@ -163,9 +163,7 @@ def command(prog: str, interrupted: int = 130) -> Callable[[_Main], _Main]:
                 with interruptible():
                     status = main(argv)
             except KeyboardInterrupt:
-                if not interrupted:
-                    return _finished(prog, interrupted)
-                status = _interrupted(prog, interrupted)
+                status = _interrupted(prog, interrupted) if interrupted else 0
             except Exception:
                 if not _received:
                     raise

@@ -981,10 +981,10 @@ def _rowless(
     if budget < 1:
         return grounded
     free = _solve_once(problem, x, budget, warm_violation, spent + used)
-    lower = above_ground(problem, free.x) and improves(*_kept(free), *_kept(grounded))
+    above = above_ground(problem, free.x)
+    lower = above and improves(*_kept(free), *_kept(grounded))
     kept = free if lower else grounded
-    how = "" if free.info.success else ", not converged"
-    how += "" if above_ground(problem, free.x) else ", below the ground"
+    how = ("" if free.info.success else ", not converged") + ("" if above else ", below the ground")
     info = replace(
         kept.info,
         message=f"{kept.info.message}; the crouch solved without the ground rows too: "
