@@ -745,6 +745,12 @@ class GaitProblem:
         unique.sort()
         return a[unique], b[unique]
 
+    def least_flexion(self, x: np.ndarray) -> float:
+        """The least knee flexion θ2 - θ1, θ3 - θ4 of the free knees at the check times
+        [rad] (:meth:`knee_flexion`'s rows; 0 with both knees locked)."""
+        a, b = self.knee_flexion()
+        return float((a @ x - b).min(initial=0.0))
+
     def linear_constraints(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """(A, lower, upper) blocks of the constraints linear in x: knee flexion <= 0.
         (Its lower bound -π, ``knee_range``, is a physical row: held over the whole swing.)"""

@@ -138,6 +138,7 @@ WARM_ROUNDS = 2
 # The same from an exchange round's start: Bolt with every physical limit took 663
 # iterations in 7 rounds instead of 3203 with 3.
 EXCHANGE_ROUNDS = 10
+FULL_TURN = 2 * np.pi  # [rad]: knee flexion is in [-FULL_TURN, 0] (_unwound)
 IMPROVEMENT = 1e-9  # relative drop of J that makes another start's optimum the better one
 # The work objectives' interior point: barrier subproblems solved to this many times their
 # barrier parameter (trust-constr's default tolerance 0.1 is 100 mu at mu = 1e-3, so the
@@ -1266,7 +1267,36 @@ def _solve_once(
         constraint_violation=float(res.constr_violation),
         optimality=float(res.optimality),
     )
-    return Solution(problem, x, info)
+    return Solution(problem, x, _unwound(problem, x, info))
+
+
+def _unwound(problem: GaitProblem, x: np.ndarray, info: SolverInfo) -> SolverInfo:
+    """``info``, not converged if a knee at a check time is flexed past a full turn.
+
+    The flexion rows θ2 - θ1 <= 0, θ3 - θ4 <= 0
+    (:meth:`~pinbiped.problem.GaitProblem.knee_flexion`) keep a knee from passing straight
+    at 0; being linear, they do not at -2π, where a knee folded through its thigh is
+    straight again. So knee flexion is in [-2π, 0], checked here rather than held by a row
+    (only a solve that has turned a knee a full circle meets the bound: none of the 152
+    default solves of benchmarks/bench_options.py does). From the
+    4th random start of benchmarks/bench_restarts.py the rods' cost of transport ended
+    with both knees at -2π - 0.04 to -2π + 0.07 at the check times (the same
+    configurations as -0.04 to 0.07: hyperextended), 5.5 % below the default's optimum.
+    """
+    least = problem.least_flexion(x)
+    if least >= -FULL_TURN - CONSTRAINT_TOL:
+        return info
+    return replace(
+        info,
+        success=False,
+        message=(
+            f"{info.message}; but a knee is flexed past a full turn (flexion {least:.4g} rad "
+            "< -2π at a check time): folded through its thigh and on past straight, which "
+            "the linear flexion rows do not see; not a gait of the problem: try another "
+            "start, or --knee-range pi"
+        ),
+        constraint_violation=max(info.constraint_violation, -FULL_TURN - least),
+    )
 
 
 def _stages(

@@ -175,6 +175,24 @@ def test_a_solution_as_the_start_stays_put(biped: Biped) -> None:
     np.testing.assert_allclose(again.x, first.x, rtol=0, atol=1e-8)
 
 
+def test_a_knee_turned_a_full_circle_is_no_gait(biped: Biped) -> None:
+    """Knee flexion is in [-2π, 0]: the benchmark's optimum with both thighs turned back a
+    full circle meets the linear flexion rows and every other constraint at the same J,
+    with its knees past straight at -2π; the solve from it says so and is not converged."""
+    problem = GaitProblem(biped, GaitOptions())
+    first = solve_problem(problem)
+    knots = problem.knots(first.x)
+    knots[:, 0, 1:3] -= 2 * np.pi  # θ2, θ3: the stance and the swing thigh
+    wound = problem.x_from_knots(knots)
+    assert problem.objective(wound) == pytest.approx(first.J, rel=1e-12)
+    assert problem.least_flexion(wound) < -2 * np.pi < problem.least_flexion(first.x)
+    again = solve_problem(problem, wound)
+    assert abs(again.J - first.J) <= 1e-9 * first.J
+    assert not again.info.success and "flexed past a full turn" in again.info.message
+    assert again.info.constraint_violation > 0.1
+    assert first.info.success
+
+
 def test_a_polish_that_stalls_twice_on_the_right_set_is_not_repeated(
     monkeypatch: pytest.MonkeyPatch, biped: Biped
 ) -> None:
