@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from ._startup import module_run
 from .adjustments import AXIS_TOLERANCE, MIRROR_TOLERANCE, Tolerances
@@ -223,6 +224,39 @@ def _finished(prog: str, status: int) -> int:
 def _interrupt(signum: int, frame: FrameType | None) -> None:
     _received.append(signum)
     raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+class Commit:
+    """Files renamed into place together: from :meth:`begin` to the end of the ``with``
+    block, SIGINT and SIGTERM are recorded in ``held``, not raised, so that no signal
+    parts the files renamed from those not yet. Main thread only (elsewhere there are
+    no signal handlers to replace, and :meth:`begin` holds none)."""
+
+    def __init__(self) -> None:
+        self.held: list[int] = []
+        self.done = False  # the block ended without an error after begin(): all renamed
+        self._begun = False
+        self._previous: list[tuple[int, Any]] = []
+
+    def __enter__(self) -> Commit:
+        return self
+
+    def begin(self) -> None:
+        """Hold the signals from here to the end of the block."""
+        self._begun = True
+        if threading.current_thread() is threading.main_thread() and not self._previous:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous.append((sig, signal.signal(sig, self._hold)))
+
+    def _hold(self, signum: int, frame: FrameType | None) -> None:
+        _received.append(signum)
+        self.held.append(signum)
+
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        self.done = kind is None and self._begun
+        for sig, handler in self._previous:
+            signal.signal(sig, handler)
+        self._previous = []
 
 
 @contextmanager

@@ -12,6 +12,7 @@ import argparse
 import contextlib
 import os
 import re
+import signal
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -20,6 +21,7 @@ import numpy as np
 
 from .adjustments import Adjustment
 from .cli import (
+    Commit,
     Parser,
     check_output_dir,
     command,
@@ -536,8 +538,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return 130
     except PinbipedError as exc:
         return report("pinbiped.optimize", exc)
+    commit = Commit()  # gait.json and a robot's URDF: both renamed into place, or neither
     try:
-        with _staged(urdf, generated) as staged:  # a robot's URDF, renamed in with gait.json
+        with commit, _staged(urdf, generated) as staged:  # the URDF, renamed in with gait.json
             source = str(staged) if staged is not None else urdf
             if staged is not None and generated is not None:
                 staged.write_text(generated, encoding="utf-8")
@@ -559,14 +562,21 @@ def main(argv: Sequence[str] | None = None) -> int:
                     from .viewer import GaitScene
 
                     GaitScene(gait, urdf=source).write_html(html)
+                commit.begin()
     except KeyboardInterrupt:
-        print("pinbiped.optimize: interrupted; no gait.json written", file=sys.stderr)
-        return 130
+        if not commit.done:
+            print("pinbiped.optimize: interrupted; no gait.json written", file=sys.stderr)
+            return 130
+        commit.held.append(signal.SIGINT)  # between the renames' end and the try's
     except (ExecutorError, SolverError) as exc:
         print(f"pinbiped.optimize: {exc}; no gait.json written", file=sys.stderr)
         return 1
     except PinbipedError as exc:  # an output that cannot be written
         return report("pinbiped.optimize", exc)
+    if commit.held:
+        what = f"{path}" + ("" if generated is None else f" and {urdf}")
+        print(f"pinbiped.optimize: interrupted; {what} written whole", file=sys.stderr)
+        return 130
     if not args.quiet:
         print(_summary(gait, path))
         if html is not None:

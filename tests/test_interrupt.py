@@ -30,6 +30,12 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+# The same, SIGTERM arriving only as the finished gait.json is renamed onto gait.json.
+_TERM_AT_RENAME = _TERM_DURING_WRITE.replace(
+    "    os.kill(", "    if os.path.basename(dst) == 'gait.json':\n        os.kill("
+)
+
+
 def _previous(tmp_path: Path) -> tuple[Path, bytes]:
     out = tmp_path / "res"
     assert main(["--out", str(out), "--quiet"]) == 0
@@ -48,6 +54,34 @@ def test_sigterm_during_the_write_keeps_the_previous_file(tmp_path: Path) -> Non
     assert "interrupted" in proc.stderr and "Traceback" not in proc.stderr
     assert (out / "gait.json").read_bytes() == before
     assert sorted(p.name for p in out.iterdir()) == ["gait.json"]  # no temporary file left
+
+
+@pytest.mark.parametrize("robot", [False, True])
+def test_sigterm_as_gait_json_is_renamed_in_ends_the_rename_first(
+    tmp_path: Path, robot: bool
+) -> None:
+    """From gait.json's rename on, a signal waits until every file of the run is renamed
+    into place (a robot's URDF too, which gait.json names): then the run says what it wrote,
+    with status 130."""
+    out = tmp_path / "res"
+    extra = ["--robot", "bolt", "--period", "0.4", "--step-length", "0.156"] if robot else []
+    assert main(["--out", str(out), "--quiet", *extra]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = subprocess.run(
+        [sys.executable, "-c", _TERM_AT_RENAME, "--out", str(out), *extra, "--period", "0.5"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 130, proc.stderr
+    assert "interrupted;" in proc.stderr and "written whole" in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert sorted(after) == sorted(before)  # no temporary file left
+    gait = Gait.read(out / "gait.json")
+    assert gait.problem["period"] == 0.5 and after["gait.json"] != before["gait.json"]
+    if robot:
+        assert "bolt_drop.urdf written whole" in proc.stderr and gait.solver.success
 
 
 def test_sigterm_at_any_time_leaves_a_complete_file_or_none(tmp_path: Path) -> None:
