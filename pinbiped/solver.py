@@ -1295,8 +1295,7 @@ def _unwound(problem: GaitProblem, x: np.ndarray, info: SolverInfo) -> SolverInf
             "the linear flexion rows do not see; not a gait of the problem: try another "
             "start, or --knee-range pi"
         ),
-        constraint_violation=max(info.constraint_violation, -FULL_TURN - least),
-    )
+    )  # constraint_violation stays the rows' (not one of physical rows for _infeasible)
 
 
 def _stages(

@@ -189,7 +189,7 @@ def test_a_knee_turned_a_full_circle_is_no_gait(biped: Biped) -> None:
     again = solve_problem(problem, wound)
     assert abs(again.J - first.J) <= 1e-9 * first.J
     assert not again.info.success and "flexed past a full turn" in again.info.message
-    assert again.info.constraint_violation > 0.1
+    assert again.info.constraint_violation <= solver.CONSTRAINT_TOL  # the rows hold
     assert first.info.success
 
 
