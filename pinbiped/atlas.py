@@ -590,7 +590,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PinbipedError as exc:
         return report("pinbiped.atlas", exc)
     try:
-        with _staged(urdf, generated) as staged:
+        with _staged(None if generated is None else urdf) as staged:
             if staged is not None and generated is not None:
                 staged.write_text(generated, encoding="utf-8")
             source = str(staged) if staged is not None else urdf

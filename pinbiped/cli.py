@@ -246,7 +246,8 @@ class Commit:
         self._begun = True
         if threading.current_thread() is threading.main_thread() and not self._previous:
             for sig in (signal.SIGINT, signal.SIGTERM):
-                self._previous.append((sig, signal.signal(sig, self._hold)))
+                if signal.getsignal(sig) is not signal.SIG_IGN:  # an ignored one stays so
+                    self._previous.append((sig, signal.signal(sig, self._hold)))
 
     def _hold(self, signum: int, frame: FrameType | None) -> None:
         _received.append(signum)

@@ -12,7 +12,6 @@ import argparse
 import contextlib
 import os
 import re
-import signal
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -538,9 +537,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return 130
     except PinbipedError as exc:
         return report("pinbiped.optimize", exc)
-    commit = Commit()  # gait.json and a robot's URDF: both renamed into place, or neither
+    commit, late = Commit(), False  # the run's files renamed with no signal between them
+    robot = None if generated is None else urdf  # a reduced robot's URDF, written here
     try:
-        with commit, _staged(urdf, generated) as staged:  # the URDF, renamed in with gait.json
+        with commit, _staged(robot) as staged:  # the URDF, renamed in with gait.json
             source = str(staged) if staged is not None else urdf
             if staged is not None and generated is not None:
                 staged.write_text(generated, encoding="utf-8")
@@ -556,25 +556,29 @@ def main(argv: Sequence[str] | None = None) -> int:
                 )
             gait = solution.gait(urdf)
             path = args.out / "gait.json"
-            with replacing(path) as tmp:  # renamed into place once the page is written too
-                gait.write(tmp)
-                if html is not None:
-                    from .viewer import GaitScene
+            page = None
+            if html is not None:
+                from .viewer import GaitScene
 
-                    GaitScene(gait, urdf=source).write_html(html)
-                commit.begin()
+                page = GaitScene(gait, urdf=source).html()
+            with replacing(path) as tmp, _staged(html) as page_tmp:
+                gait.write(tmp)
+                if page_tmp is not None and page is not None:
+                    page_tmp.write_text(page, encoding="utf-8")
+                commit.begin()  # renamed: the page, gait.json, the URDF
     except KeyboardInterrupt:
         if not commit.done:
             print("pinbiped.optimize: interrupted; no gait.json written", file=sys.stderr)
             return 130
-        commit.held.append(signal.SIGINT)  # between the renames' end and the try's
+        late = True  # between the renames' end and the try's
     except (ExecutorError, SolverError) as exc:
         print(f"pinbiped.optimize: {exc}; no gait.json written", file=sys.stderr)
         return 1
     except PinbipedError as exc:  # an output that cannot be written
         return report("pinbiped.optimize", exc)
-    if commit.held:
-        what = f"{path}" + ("" if generated is None else f" and {urdf}")
+    if commit.held or late:
+        written = [str(p) for p in (html, path) if p is not None]
+        what = ", ".join(written) + ("" if robot is None else f" and {robot}")
         print(f"pinbiped.optimize: interrupted; {what} written whole", file=sys.stderr)
         return 130
     if not args.quiet:
@@ -585,15 +589,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 @contextlib.contextmanager
-def _staged(urdf: str, generated: str | None) -> Iterator[Path | None]:
-    """A robot's reduced URDF (``generated``) at a temporary name beside ``urdf`` for the
-    run's workers to load, renamed onto ``urdf`` when the block ends without error (a
-    failed or interrupted run leaves the previous URDF, which an earlier gait.json in
-    the folder names); None for a URDF the user gave."""
-    if generated is None:
+def _staged(path: str | Path | None) -> Iterator[Path | None]:
+    """A temporary name beside ``path`` (:func:`~pinbiped.files.replacing`), renamed onto it
+    when the block ends without error, so that a failed or interrupted run leaves the
+    previous file (a robot's reduced URDF, which an earlier gait.json in the folder names;
+    the --html page); None for no path (a URDF the user gave, no --html)."""
+    if path is None:
         yield None
         return
-    with replacing(urdf) as tmp:
+    with replacing(path) as tmp:
         yield tmp
 
 
@@ -611,7 +615,7 @@ def _sweep(
 ) -> int:
     lost = None
     try:
-        with _staged(urdf, generated) as staged:
+        with _staged(None if generated is None else urdf) as staged:
             if staged is not None and generated is not None:
                 staged.write_text(generated, encoding="utf-8")
             try:

@@ -30,9 +30,9 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-# The same, SIGTERM arriving only as the finished gait.json is renamed onto gait.json.
+# The same, SIGTERM arriving only as the file named by $TERM_AT is renamed into place.
 _TERM_AT_RENAME = _TERM_DURING_WRITE.replace(
-    "    os.kill(", "    if os.path.basename(dst) == 'gait.json':\n        os.kill("
+    "    os.kill(", "    if os.path.basename(dst) == os.environ['TERM_AT']:\n        os.kill("
 )
 
 
@@ -56,32 +56,54 @@ def test_sigterm_during_the_write_keeps_the_previous_file(tmp_path: Path) -> Non
     assert sorted(p.name for p in out.iterdir()) == ["gait.json"]  # no temporary file left
 
 
-@pytest.mark.parametrize("robot", [False, True])
-def test_sigterm_as_gait_json_is_renamed_in_ends_the_rename_first(
-    tmp_path: Path, robot: bool
+ROBOT = ["--robot", "bolt", "--period", "0.4", "--step-length", "0.156"]
+
+
+@pytest.mark.parametrize(
+    ("target", "extra"),
+    [("gait.json", []), ("gait.html", ["--html"]), ("gait.json", ROBOT), ("bolt_drop.urdf", ROBOT)],
+)
+def test_a_signal_as_the_files_are_renamed_in_waits_for_them_all(
+    tmp_path: Path, target: str, extra: list[str]
 ) -> None:
-    """From gait.json's rename on, a signal waits until every file of the run is renamed
-    into place (a robot's URDF too, which gait.json names): then the run says what it wrote,
-    with status 130."""
+    """From the first rename of the run's files on (the --html page, gait.json, a robot's
+    URDF, which gait.json names), a signal waits until all are renamed into place: then the
+    run names them, with status 130."""
     out = tmp_path / "res"
-    extra = ["--robot", "bolt", "--period", "0.4", "--step-length", "0.156"] if robot else []
     assert main(["--out", str(out), "--quiet", *extra]) == 0
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    before = {p.name: p.stat().st_ino for p in out.iterdir()}
     proc = subprocess.run(
         [sys.executable, "-c", _TERM_AT_RENAME, "--out", str(out), *extra, "--period", "0.5"],
         capture_output=True,
         text=True,
         timeout=300,
+        env={**os.environ, "TERM_AT": target},
     )
     assert proc.returncode == 130, proc.stderr
     assert "interrupted;" in proc.stderr and "written whole" in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr
-    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    after = {p.name: p.stat().st_ino for p in out.iterdir()}
     assert sorted(after) == sorted(before)  # no temporary file left
-    gait = Gait.read(out / "gait.json")
-    assert gait.problem["period"] == 0.5 and after["gait.json"] != before["gait.json"]
-    if robot:
-        assert "bolt_drop.urdf written whole" in proc.stderr and gait.solver.success
+    assert all(after[name] != before[name] for name in after), (before, after)  # all renamed
+    assert all(str(out / name) in proc.stderr for name in after), proc.stderr
+    assert Gait.read(out / "gait.json").problem["period"] == 0.5
+
+
+def test_an_ignored_sigint_stays_ignored_as_the_files_are_renamed_in(tmp_path: Path) -> None:
+    """A run started with SIGINT ignored (as a background job of a shell without job
+    control is) finishes though one arrives at gait.json's rename."""
+    out = tmp_path / "res"
+    proc = subprocess.run(
+        [sys.executable, "-c", _TERM_AT_RENAME.replace("SIGTERM", "SIGINT"), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "TERM_AT": "gait.json"},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "interrupted" not in proc.stderr and "wrote" in proc.stdout
+    Gait.read(out / "gait.json")
 
 
 def test_sigterm_at_any_time_leaves_a_complete_file_or_none(tmp_path: Path) -> None:
@@ -98,7 +120,7 @@ def test_sigterm_at_any_time_leaves_a_complete_file_or_none(tmp_path: Path) -> N
     # machine, done: a signal after the write is ignored (cli._finished), not a -15
     assert proc.returncode in (130, -signal.SIGTERM, 0, 1), err
     assert sorted(p.name for p in out.iterdir()) == ["gait.json"]
-    if proc.returncode == -signal.SIGTERM or ("written" in err and "complete" not in err):
+    if proc.returncode == -signal.SIGTERM or "no gait.json written" in err or "nothing" in err:
         assert (out / "gait.json").read_bytes() == before  # "nothing written", "no gait.json"
     else:
         Gait.read(out / "gait.json")  # a complete file, new (or the previous one)
