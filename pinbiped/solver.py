@@ -761,8 +761,9 @@ def solve_problem(
             together (each round of a clearance held over the whole swing, and the search
             for a gait within physical limits after a failed solve, has a budget of its
             own).
-        workers: Processes that solve the other starts (of extra masses, a free torque)
-            at once, forked from this one (Linux); None: one per free core
+        workers: Processes that solve the other starts (of extra masses, a free torque;
+            a work objective's from the initial guess) at once, forked from this one
+            (Linux); None: one per free core
             (:func:`~pinbiped.processes.free_cores`: 1 in a pool worker or beside other
             threads). The result is the same with any number.
 
@@ -848,23 +849,42 @@ def _solve_fixed(
     that start's J (or fails) is solved from the initial guess too, and the lower kept:
     Table 1's free period in 0.3-2 s with the stance knee locked, from the fixed optimum at
     1.2 s (J = 0.0632), ended at 0.174; from the guess at 0.0383. So is every solve of the
-    work objectives. One budget for them all."""
+    work objectives, the two at once on ``workers`` forked processes (as
+    :func:`_solve_from_starts`'s starts: the result is that of the solves in turn, its
+    seconds the wall time). One budget for them all."""
     if x0 is None and _has_other_starts(problem):
         return _solve_from_starts(problem, maxiter, warm_violation, workers)
-    start = None if x0 is not None else _default_start(problem, maxiter)
-    if start is None:
+    if x0 is not None:
         return _solve_from(problem, x0, maxiter, warm_violation)
-    what, simpler, x0 = start
+    begin = time.perf_counter()
+    torque = problem.options.objective == "torque"
+    cores = free_cores() if workers is None else min(workers, free_cores())
+    ahead: list[Any] = [None, None]
+    if not torque and cores > 1:
+        # The work objectives' solve from the guess does not wait for the torque optimum's
+        # (on the 28 work cases of benchmarks/bench_options.py the two took 20-48 % of the
+        # whole's iterations, the human's and the lumped human's both knees locked the most)
+        ahead = forked_map(
+            [
+                partial(_from_default_start, problem, maxiter, warm_violation),
+                partial(_solve_guess, problem, maxiter, warm_violation),
+            ],
+            2,
+        )
+    chain = (
+        ahead[0] if ahead[0] is not None else _from_default_start(problem, maxiter, warm_violation)
+    )
+    if chain is None:
+        return _solve_from(problem, None, maxiter, warm_violation)
+    what, simpler_options, simpler_solved, x0, first_solved = chain
+    simpler = simpler_solved.on(GaitProblem(problem.biped, simpler_options))
     spent = simpler.info.iterations
-    if spent >= maxiter:
+    if first_solved is None:
         return _unsolved(problem, x0, simpler, what)
     carried = simpler.problem.options.ground_rows and not problem.options.ground_rows
     if carried:
-        # the simpler problem's gait went below the ground without them: so would this one
-        # (hip5 with a free ankle torque on two subsections: 1562 iterations to a crouch 0.41 m
-        # through the ground, then 266 with the rows, against 266 with the rows alone)
-        problem = _grounded(problem)
-    first = _solve_from(problem, x0, maxiter - spent, warm_violation, spent)
+        problem = _grounded(problem)  # see _from_default_start
+    first = first_solved.on(problem)
     spent += first.info.iterations
     note = f"; started from where the solve of {what} ended"
     if simpler.info.success:
@@ -872,14 +892,17 @@ def _solve_fixed(
     if carried:
         note += ", with the ground rows that solve needed"
     solved, best = [simpler, first], first
-    torque = problem.options.objective == "torque"
     # The work objectives always: on the 28 work and cost-of-transport cases of
     # benchmarks/bench_options.py, from the torque optimum alone 8479 iterations, from the
     # guess alone 3572, the guess lower on 7 (Table 1's and the lumped human's work by 1.1 %
     # and 8.1 %, hip5's with the stance knee locked by 0.9 %) and higher on 9 (by up to 15 %:
     # the human model's work); both, 12051, the lower of the two on all 28.
     if spent < maxiter and (not torque or improves(*_kept(simpler), *_kept(first))):
-        fallback = _solve_from(problem, None, maxiter - spent, warm_violation, spent)
+        left = maxiter - spent
+        guessed = ahead[1]  # solved on the problem without the rows a carried start adds
+        if guessed is None or carried or not _same_path(guessed.info.iterations, maxiter, left):
+            guessed = _solve_guess(problem, left, warm_violation, spent)
+        fallback = guessed.on(problem)
         solved.append(fallback)
         name = OBJECTIVE_NAMES[problem.options.objective]
         note += f", which ended at {name} = {first.objective:.6g}, and from the initial guess"
@@ -887,24 +910,70 @@ def _solve_fixed(
             best = fallback
             note += " (kept, the lower)"
     infos = [s.info for s in solved]
-    return _combined(best, infos, f"{note}; iterations of the start's solve, then")
+    combined = _combined(best, infos, f"{note}; iterations of the start's solve, then")
+    if ahead[0] is None:
+        return combined
+    return replace(combined, info=replace(combined.info, seconds=time.perf_counter() - begin))
+
+
+def _from_default_start(
+    problem: GaitProblem, maxiter: int, warm_violation: float
+) -> tuple[str, GaitOptions, _Solved, np.ndarray, _Solved | None] | None:
+    """The solve of :func:`_default_start`'s simpler problem and the solve from its optimum
+    (None if that took the whole budget), as a worker returns them: what the start is, the
+    simpler problem's options, its solve, the start in the problem's x and the solve from
+    it; None if the problem has no such start."""
+    start = _default_start(problem, maxiter)
+    if start is None:
+        return None
+    what, simpler, x0 = start
+    options, spent = simpler.problem.options, simpler.info.iterations
+    simpler_options = replace(options, ground_rows=False)
+    if spent >= maxiter:
+        return what, simpler_options, _Solved.of(simpler), x0, None
+    target = problem
+    if options.ground_rows and not problem.options.ground_rows:
+        # the simpler problem's gait went below the ground without them: so would this one
+        # (hip5 with a free ankle torque on two subsections: 1562 iterations to a crouch 0.41 m
+        # through the ground, then 266 with the rows, against 266 with the rows alone)
+        target = _grounded(problem)
+    first = _solve_from(target, x0, maxiter - spent, warm_violation, spent)
+    return what, simpler_options, _Solved.of(simpler), x0, _Solved.of(first)
+
+
+def _solve_guess(
+    problem: GaitProblem, maxiter: int, warm_violation: float, spent: int = 0
+) -> _Solved:
+    """:func:`_solve_from` the initial guess, as a worker returns it."""
+    return _Solved.of(_solve_from(problem, None, maxiter, warm_violation, spent))
+
+
+def _same_path(iterations: int, budget: int, left: int) -> bool:
+    """Whether a solve that took ``iterations`` with a budget of ``budget`` takes the same
+    path with ``left``: the same budget, or both more than ``POLISH_ITERATIONS`` beyond the
+    iterations it took (below that, a budget only caps a polish or ends a run)."""
+    return left == budget or min(left, budget) - iterations > POLISH_ITERATIONS
 
 
 @dataclass(frozen=True)
 class _Solved:
-    """A solve of :func:`_solve_from_starts` as a worker returns it: whether it has the
-    ground rows, its x and info (a :class:`Solution` without its problem)."""
+    """A solve as a worker returns it: whether it has the ground rows, its period [s] (a
+    free period's optimum), its x and info (a :class:`Solution` without its problem)."""
 
     ground_rows: bool
+    period: float
     x: np.ndarray
     info: SolverInfo
 
     @classmethod
     def of(cls, solution: Solution) -> _Solved:
-        return cls(solution.problem.options.ground_rows, solution.x, solution.info)
+        opt = solution.problem.options
+        return cls(opt.ground_rows, opt.period, solution.x, solution.info)
 
     def on(self, problem: GaitProblem) -> Solution:
-        """The solution, on ``problem`` or (with the rows) on its grounded form."""
+        """The solution on ``problem`` at its period, with the rows if it had them."""
+        if self.period != problem.options.period:
+            problem = GaitProblem(problem.biped, replace(problem.options, period=self.period))
         return Solution(_grounded(problem) if self.ground_rows else problem, self.x, self.info)
 
 
@@ -927,9 +996,8 @@ class _Other:
 
     def same_path(self, left: int) -> bool:
         """Whether this start, solved with ``self.left`` iterations, takes the path it takes
-        with ``left``: the same budget, or both more than ``POLISH_ITERATIONS`` beyond the
-        iterations it took (below that, a budget only caps a polish or ends a run)."""
-        return left == self.left or min(left, self.left) - self.iterations > POLISH_ITERATIONS
+        with ``left`` (:func:`_same_path`)."""
+        return _same_path(self.iterations, self.left, left)
 
 
 def _other_start(

@@ -464,6 +464,14 @@ def test_starts_on_forked_workers_give_the_solve_in_turn(
     maxiter = solver.MAX_ITERATIONS
     if spare is not None:
         maxiter = solve_problem(problem, problem.initial_guess()).info.iterations + spare
+    _apart_as_in_turn(problem, maxiter, monkeypatch)  # the guess and the continuation
+
+
+def _apart_as_in_turn(
+    problem: GaitProblem, maxiter: int, monkeypatch: pytest.MonkeyPatch
+) -> solver.Solution:
+    """The solve on two forked workers (forked once, two tasks), asserted the same as in
+    turn: x, objective, count, message, success."""
     forked: list[int] = []
 
     def spy(tasks: list, workers: int) -> list:
@@ -475,11 +483,28 @@ def test_starts_on_forked_workers_give_the_solve_in_turn(
     monkeypatch.setattr(solver, "forked_map", spy)
     apart = solve_problem(problem, maxiter=maxiter, workers=2)
     in_turn = solve_problem(problem, maxiter=maxiter, workers=1)
-    assert forked == [2]  # the guess and the continuation, once
+    assert forked == [2]
     assert apart.info.iterations == in_turn.info.iterations <= maxiter
-    assert apart.J == in_turn.J and np.array_equal(apart.x, in_turn.x)
+    assert apart.objective == in_turn.objective and np.array_equal(apart.x, in_turn.x)
     assert apart.info.message == in_turn.info.message
     assert apart.info.success == in_turn.info.success
+    return apart
+
+
+@pytest.mark.parametrize("short", [None, 10, -20])
+def test_a_work_objective_s_two_solves_on_forked_workers_give_the_solve_in_turn(
+    biped: Biped, monkeypatch: pytest.MonkeyPatch, short: int | None
+) -> None:
+    """The torque optimum's chain and the guess's solve of a work objective at once on two
+    forked workers give the same x, objective, count and message as in turn; with a budget
+    that cuts the guess's solve in turn (10 short of its iterations), or leaves it within
+    ``POLISH_ITERATIONS`` of them (20 beyond), the guess is solved again in turn."""
+    problem = GaitProblem(biped, GaitOptions(objective="work", lock_knee="stance"))
+    maxiter = solver.MAX_ITERATIONS
+    if short is not None:
+        maxiter = solve_problem(problem, workers=1).info.iterations - short
+    apart = _apart_as_in_turn(problem, maxiter, monkeypatch)  # the chain and the guess
+    assert "and from the initial guess" in apart.info.message
 
 
 def test_the_continuation_of_a_clearance_over_the_whole_swing_stays_in_budget() -> None:
