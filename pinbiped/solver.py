@@ -862,8 +862,9 @@ def _solve_fixed(
     ahead: list[Any] = [None, None]
     if not torque and cores > 1:
         # The work objectives' solve from the guess does not wait for the torque optimum's
-        # (on the 28 work cases of benchmarks/bench_options.py the two took 20-48 % of the
-        # whole's iterations, the human's and the lumped human's both knees locked the most)
+        # and the solve from it: of the 16 work cases of benchmarks/bench_options.py on
+        # Table 1, the human, the lumped human and Bolt it took 12-82 % of the iterations
+        # (Table 1's work 358 of 438, the human's 73 of 339)
         ahead = forked_map(
             [
                 partial(_from_default_start, problem, maxiter, warm_violation),
