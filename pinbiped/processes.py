@@ -75,6 +75,11 @@ class _WorkerPool(ProcessPoolExecutor):
         if manager is not None:
             manager.join()
 
+    def kill_workers(self) -> None:
+        """SIGKILL every worker (an interrupted parent does not wait for their tasks)."""
+        for process in list((self._processes or {}).values()):
+            process.kill()
+
     def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> Any:
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
@@ -109,7 +114,8 @@ def forked_map(tasks: Sequence[Callable[[], T]], workers: int) -> list[T]:
     """Each task's result, in order, computed on up to ``workers`` forked processes (which
     inherit the tasks, so they need not be picklable; their results must be), or in this
     process if ``workers`` < 2 or there is one task. Workers leave Ctrl-C to the parent
-    and die with it (:func:`process_pool`'s workers)."""
+    and die with it (:func:`process_pool`'s workers), and are killed if it is interrupted
+    (a SIGTERM or SIGINT to the parent alone would otherwise wait for their tasks)."""
     global _TASKS
     if workers < 2 or len(tasks) < 2:
         return [task() for task in tasks]
@@ -126,5 +132,8 @@ def forked_map(tasks: Sequence[Callable[[], T]], workers: int) -> list[T]:
                 return list(pool.map(_run_task, range(len(tasks))))
             except BrokenExecutor:
                 raise ExecutorError("a worker process died (killed, or out of memory)") from None
+            except BaseException:  # a signal to this process alone: its workers solve on
+                pool.kill_workers()
+                raise
     finally:
         _TASKS = ()

@@ -860,7 +860,9 @@ def _solve_fixed(
     torque = problem.options.objective == "torque"
     cores = free_cores() if workers is None else min(workers, free_cores())
     ahead: list[Any] = [None, None]
-    if not torque and cores > 1:
+    # not where the torque optimum has other starts, which fork on their own (in a worker,
+    # in turn: hip5's work with weights 0 1 1 1 took 12.1 s so, 9.3-9.6 s with them forked)
+    if not torque and cores > 1 and not _has_other_starts(problem, "torque"):
         # The work objectives' solve from the guess does not wait for the torque optimum's
         # and the solve from it: of the 16 work cases of benchmarks/bench_options.py on
         # Table 1, the human, the lumped human and Bolt it took 12-82 % of the iterations
@@ -1159,16 +1161,16 @@ def _combined(best: Solution, solved: list[SolverInfo], note: str) -> Solution:
     return Solution(best.problem, best.x, info)
 
 
-def _has_other_starts(problem: GaitProblem) -> bool:
-    """Whether the problem is solved from other starts than the initial guess too (by
-    continuation in the biped's extra masses, from raised weights and crouched guesses,
-    :func:`_solve_from_starts`):
+def _has_other_starts(problem: GaitProblem, objective: str | None = None) -> bool:
+    """Whether the problem (with ``objective``, default its own) is solved from other starts
+    than the initial guess too (by continuation in the biped's extra masses, from raised
+    weights and crouched guesses, :func:`_solve_from_starts`):
     a torque objective at a fixed period on one subsection (the other default starts lead
     there), without physical limits."""
     opt = problem.options
     return bool(
         (problem.biped.extra_links or opt.free_joints.any())
-        and opt.objective == "torque"
+        and (objective or opt.objective) == "torque"
         and opt.period_bounds is None
         and opt.segments == 1
         and not problem.physical.n_rows

@@ -283,6 +283,38 @@ def test_pool_workers_die_with_their_parent(tmp_path: Path) -> None:
     assert not _still_alive(kids)
 
 
+# Forks two workers that mark that they run, then sleep; SIGTERM, as the CLI, interrupts.
+_SLEEPING_WORKERS = """
+import pathlib, sys, time
+from pinbiped.cli import interruptible
+from pinbiped.processes import forked_map
+def task(name):
+    pathlib.Path(sys.argv[1], name).touch()
+    time.sleep(300)
+with interruptible():
+    try:
+        forked_map([lambda: task("a"), lambda: task("b")], 2)
+    except KeyboardInterrupt:
+        sys.exit(130)
+"""
+
+
+def test_an_interrupted_parent_does_not_wait_for_its_forked_workers(tmp_path: Path) -> None:
+    """A SIGTERM to the parent alone (not its process group) ends forked_map at once: its
+    workers are killed, not waited for (their tasks would take 300 s)."""
+    run = subprocess.Popen(
+        [sys.executable, "-c", _SLEEPING_WORKERS, str(tmp_path)], start_new_session=True
+    )
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.iterdir())) < 2 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    kids = _children(run.pid)
+    assert len(list(tmp_path.iterdir())) == 2 and kids, "the workers did not start"
+    run.send_signal(signal.SIGTERM)
+    assert run.wait(timeout=120) == 130  # a hang guard: waiting for the tasks takes 300 s
+    assert not _still_alive(kids)
+
+
 def _points_in_memory(dask_scheduler) -> int:  # type: ignore[no-untyped-def]
     return sum(
         ts.state == "memory" and ts.key.startswith("solve_point")
