@@ -565,7 +565,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 every cell converged, 1 not, 2 bad input, 130 interrupted."""
     import os
 
-    from .optimize import _parser, _staged, model_and_options
+    from .optimize import _parser, _robot_source, model_and_options
     from .sweep import parse_locks
 
     args = _parser(atlas=True).parse_args(argv)
@@ -590,10 +590,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PinbipedError as exc:
         return report("pinbiped.atlas", exc)
     try:
-        with _staged(None if generated is None else urdf) as staged:
-            if staged is not None and generated is not None:
-                staged.write_text(generated, encoding="utf-8")
-            source = str(staged) if staged is not None else urdf
+        with _robot_source(urdf, generated) as source:
             cells = run_atlas(
                 source,
                 base,

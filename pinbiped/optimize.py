@@ -540,10 +540,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     commit, late = Commit(), False  # the run's files renamed with no signal between them
     robot = None if generated is None else urdf  # a reduced robot's URDF, written here
     try:
-        with commit, _staged(robot) as staged:  # the URDF, renamed in with gait.json
-            source = str(staged) if staged is not None else urdf
-            if staged is not None and generated is not None:
-                staged.write_text(generated, encoding="utf-8")
+        with commit, _robot_source(urdf, generated) as source:  # renamed in with gait.json
             if args.restarts:
                 solution, starts = solve_best(
                     problem, source, args.restarts, args.workers, args.max_iterations
@@ -601,6 +598,19 @@ def _staged(path: str | Path | None) -> Iterator[Path | None]:
         yield tmp
 
 
+@contextlib.contextmanager
+def _robot_source(urdf: str, generated: str | None) -> Iterator[str]:
+    """The URDF the run's workers load: a robot's reduced URDF text (``generated``) written
+    to :func:`_staged`'s temporary name beside ``urdf`` and renamed onto it when the block
+    ends without error; ``urdf`` itself for a URDF the user gave."""
+    with _staged(None if generated is None else urdf) as staged:
+        if staged is None or generated is None:
+            yield urdf
+            return
+        staged.write_text(generated, encoding="utf-8")
+        yield str(staged)
+
+
 class _NoPointError(Exception):
     """A sweep whose executor was lost before any point was solved."""
 
@@ -615,12 +625,10 @@ def _sweep(
 ) -> int:
     lost = None
     try:
-        with _staged(None if generated is None else urdf) as staged:
-            if staged is not None and generated is not None:
-                staged.write_text(generated, encoding="utf-8")
+        with _robot_source(urdf, generated) as source:
             try:
                 points = run_sweep(
-                    str(staged) if staged is not None else urdf,
+                    source,
                     base,
                     periods,
                     locks,
