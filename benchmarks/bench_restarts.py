@@ -1,11 +1,14 @@
-"""Do random restarts find a lower optimum than the default? Every case of bench_options.py.
+"""Do other starts find a lower optimum than the default? Every case of bench_options.py.
 
-    python benchmarks/bench_restarts.py [--restarts K] [--workers N] [--only SUBSTRING]
+    python benchmarks/bench_restarts.py [--restarts K] [--row-scales K,...] [--workers N]
+        [--only SUBSTRING]
 
 For each case of benchmarks/bench_options.py, in a fresh worker process: the default
 solve and one solve from each of K seeded random starts (``GaitProblem.random_starts``, the
-starts of the CLI's ``--restarts K``). Prints a row for each case where a restart converged lower
-than the default (by more than ``SAME`` relative), then how many; exits 1 if any did.
+starts of the CLI's ``--restarts K``), and with ``--row-scales`` the default solve again
+with each of those ``GaitOptions.row_scale`` (the CLI's ``--row-scale``: the same problem
+on another interior-point path). Prints a row for each case where one of them converged
+lower than the default (by more than ``SAME`` relative), then how many; exits 1 if any did.
 benchmarks/bench_starts.py holds those cases (and others) for the comparison with
 crouched guesses and the initial guess alone.
 """
@@ -26,17 +29,20 @@ from bench_solve import cpu
 SAME = 1e-7  # relative: the same optimum (as benchmarks/bench_starts.py)
 
 
-def run(job: tuple[tuple[str, str, dict[str, Any]], int]) -> dict[str, Any]:
-    """The default and the restarts of one case: (objective, converged) each."""
+def run(job: tuple[tuple[str, str, dict[str, Any]], int, tuple[float, ...]]) -> dict[str, Any]:
+    """The default, the restarts and the row-scaled defaults of one case: (objective,
+    converged) each."""
     from pinbiped import GaitOptions, GaitProblem, PinbipedError
     from pinbiped.solver import solve_problem
 
-    (name, model, fields), restarts = job
+    (name, model, fields), restarts, scales = job
     try:
         problem = GaitProblem(_biped(model), GaitOptions(**fields))
     except PinbipedError as exc:
         return {"case": name, "error": str(exc)}
     solved = [solve_problem(problem, x0) for x0 in [None, *problem.random_starts(restarts)]]
+    for k in scales:
+        solved.append(solve_problem(GaitProblem(problem.biped, GaitOptions(**fields, row_scale=k))))
     return {
         "case": name,
         "solves": [(s.objective, s.info.success) for s in solved],
@@ -46,12 +52,23 @@ def run(job: tuple[tuple[str, str, dict[str, Any]], int]) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--restarts", type=int, default=4, help="random restarts per case (4)")
+    p.add_argument(
+        "--row-scales",
+        type=lambda text: tuple(float(k) for k in text.split(",")),
+        default=(),
+        metavar="K,...",
+        help="the default solved again with each of these row scales (none)",
+    )
     p.add_argument("--workers", type=int, default=2, help="processes solving the cases (2)")
     p.add_argument("--only", default="", help="cases whose name contains this")
     args = p.parse_args(argv)
-    todo = [(c, args.restarts) for c in cases() if args.only in c[0]]
+    todo = [(c, args.restarts, args.row_scales) for c in cases() if args.only in c[0]]
+    scales = ", ".join(f"{k:g}" for k in args.row_scales)
+    random = bool(args.restarts or not scales)  # the restarts, unless only row scales are asked
+    labels = [f"--restarts {args.restarts}"] * random + [f"--row-scale {scales}"] * bool(scales)
+    kind = "others" if random and scales else "row scales" if scales else "restarts"
     print(f"# {cpu()}, {multiprocessing.cpu_count()} cores, {len(todo)} cases")
-    print(f"| case | default | lowest of --restarts {args.restarts} | restarts lower |")
+    print(f"| case | default | lowest of {' and '.join(labels)} | {kind} lower |")
     print("|---|---|---|---|")
     lower: list[str] = []
     ctx = multiprocessing.get_context("spawn")
@@ -69,8 +86,10 @@ def main(argv: list[str] | None = None) -> int:
                     f"{min(found):.10g} | {len(better)} of {len(others)} |",
                     flush=True,
                 )
+    found_by = [f"a random restart ({args.restarts} each)"] * random
+    found_by += [f"the default with another row scale ({scales})"] * bool(scales)
     print(
-        f"\ncases where a random restart ({args.restarts} each) converged lower than the default: "
+        f"\ncases where {' or '.join(found_by)} converged lower than the default: "
         f"{len(lower)} of {len(todo)}"
     )
     return 1 if lower else 0

@@ -218,6 +218,14 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         "sweep point (2) or for one gait (0)",
     )
     p.add_argument(
+        "--row-scale",
+        type=float,
+        default=1.0,
+        metavar="K",
+        help="the inequality rows' unit as trust-constr sees them (k g >= 0): the same "
+        "problem on another interior-point path, which can end at another local optimum (1)",
+    )
+    p.add_argument(
         "--workers",
         type=int,
         default=None,
@@ -478,6 +486,7 @@ def model_and_options(
         limits=actuator_limits(biped, args.limits, args.torque_limit),
         friction=args.friction,
         min_normal_force=args.min_normal_force,
+        row_scale=args.row_scale,
     )
     if options.limits is not None and not args.quiet:
         print(options.limits.describe())

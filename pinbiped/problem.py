@@ -120,6 +120,12 @@ class GaitOptions:
             them (a zero weight lets the biped crouch through the ground; so can a far
             start). A solve from a crouched guess has them from the start, and keeps them
             where one of those points ends on the ground.
+        row_scale: The unit of the inequality rows as the solver sees them: trust-constr
+            is given k g(x) >= 0 [-]. The problem and its optima are the same; the
+            interior-point path is not (trust-constr starts each slack at
+            max(1.5 k g, 1), and weighs the rows' violation against the equalities' and
+            J's), so another k can converge to another local optimum
+            (``benchmarks/bench_restarts.py --row-scales``).
 
     Raises:
         InputError: a value out of its range (each names the field and the range).
@@ -151,8 +157,11 @@ class GaitOptions:
     friction: float | None = None
     min_normal_force: float = 0.0
     ground_rows: bool = False
+    row_scale: float = 1.0
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.row_scale) and self.row_scale > 0):
+            raise InputError(f"row scale must be a positive number, got {self.row_scale}")
         if not (np.isfinite(self.period) and self.period > 0):
             raise InputError(f"period must be a positive number of seconds, got {self.period}")
         if not PERIOD_RANGE[0] <= self.period <= PERIOD_RANGE[1]:

@@ -318,6 +318,7 @@ class _Scaled:
         # work and cot forms of one gait also reached different optima unscaled).
         self.sparse = isinstance(problem, WorkProblem)
         self.many = cons.n_ineq > MANY_ROWS
+        self.k = float(problem.options.row_scale)  # trust-constr sees k g >= 0
         self.scale = 1.0 / max(abs(problem.objective(x0)), 1e-300)
         h = (1.0 if self.sparse else self.scale) * problem.gauss_newton_hessian(x0)
         self.n_base = problem.n_base if isinstance(problem, WorkProblem) else problem.n_x
@@ -353,16 +354,16 @@ class _Scaled:
 
         def fun(y: np.ndarray) -> np.ndarray:
             x = self.x(y)
-            return np.concatenate([c.equality(x), c.inequality(x)[rows]])
+            return np.concatenate([c.equality(x), self.k * c.inequality(x)[rows]])
 
         def jac(y: np.ndarray) -> Any:
             x = self.x(y)
-            out = np.vstack([c.equality_jacobian(x), c.inequality_jacobian(x)[rows]]) @ P
+            out = np.vstack([c.equality_jacobian(x), self.k * c.inequality_jacobian(x)[rows]]) @ P
             return csr_matrix(out) if self.sparse or self.many else out
 
         def hess(y: np.ndarray, v: np.ndarray) -> np.ndarray:
             w = np.zeros(c.n_ineq)
-            w[rows] = v[c.n_eq :]
+            w[rows] = self.k * v[c.n_eq :]
             return self.congruent(c.hessian(self.x(y), v[: c.n_eq], w))
 
         upper = np.full(n_g, np.inf if active is None else 0.0)
@@ -389,8 +390,9 @@ class _Scaled:
             # scaled), and is relative as well.
             mu = result.barrier_parameter
             out["barrier_parameter"] = max(mu, mu / self.scale)
-        if "v" in result:
-            out["v"] = [v / self.scale for v in result.v]
+        if "v" in result:  # the inequalities' in g's units: k times those of k g
+            v = np.asarray(result.v[0]) / self.scale
+            out["v"] = [np.concatenate([v[: self.cons.n_eq], self.k * v[self.cons.n_eq :]])]
         return out
 
 
@@ -1328,6 +1330,8 @@ def _solve_once(
     if not _accepted(res):
         advice = _advice(problem.options, res, spent + iterations, spent + maxiter)
         message = f"{message}; {advice}"
+    if opt.row_scale != 1.0:
+        message += f"; inequality rows scaled by {opt.row_scale:g} for trust-constr (row_scale)"
     info = SolverInfo(
         method=METHOD,
         success=_accepted(res),

@@ -101,6 +101,8 @@ def test_cli_benchmark(tmp_path: Path) -> None:
         (["--slope", "60"], "slope"),
         (["--period", "0.5:inf:0.1"], "--period"),
         (["--period", "nan"], "positive"),
+        (["--row-scale", "0"], "row scale must be a positive number"),
+        (["--row-scale", "inf"], "row scale must be a positive number"),
         (["--trunk", "lump"], "--trunk is for --robot"),
         (["--robot", "atlas"], "invalid choice"),
         (["--robot", "human", "--trunk", "half"], "invalid choice"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -251,3 +252,35 @@ def test_constraints_state_each_bound_as_g_ge_0_and_equal_bounds_as_h() -> None:
     np.testing.assert_allclose(hess, 6.0 * np.eye(2))
     off = Constraints(_Toy(clearance=False), x)
     assert (off.n_ineq, off.n_clearance) == (2, 0)
+
+
+def test_a_row_scale_solves_the_same_problem_on_another_path(rod_biped: Biped) -> None:
+    """trust-constr sees k g >= 0: its path changes, the problem and its KKT points do not
+    (the multipliers it reports are in g's units again, so the polish's active set holds)."""
+    default = solve_problem(GaitProblem(rod_biped, GaitOptions(period=0.6)))
+    problem = GaitProblem(rod_biped, GaitOptions(period=0.6, row_scale=3.0))
+    scaled = solve_problem(problem)
+    assert scaled.info.success and "on the active set (7 of" in scaled.info.message
+    assert "inequality rows scaled by 3 for trust-constr" in scaled.info.message
+    assert scaled.info.iterations != default.info.iterations  # another path ...
+    assert np.isclose(scaled.J, default.J, rtol=1e-9)  # ... to the same optimum here
+    residual, worst_sign, violation = _kkt_residual(problem, scaled.x)
+    assert residual < 1e-6 and worst_sign > -1e-6 and violation < 1e-9
+
+
+def test_another_row_scale_can_end_at_a_lower_kkt_point() -> None:
+    """Bolt uphill at 10 degrees (benchmarks/bench_restarts.py --row-scales): row scale 3
+    ends lower than the default, at a KKT point of the problem as posed, where the
+    default's solve started from it stays."""
+    from pinbiped.robots import robot_table
+    from pinbiped.urdf import biped_urdf
+
+    bolt = Biped(biped_urdf(robot_table("bolt", "drop")), "bolt")
+    options = GaitOptions(period=0.4, step_length=0.156, slope=np.radians(10.0))
+    default = solve_problem(GaitProblem(bolt, options))
+    lower = solve_problem(GaitProblem(bolt, replace(options, row_scale=3.0)))
+    assert default.info.success and lower.info.success
+    assert lower.J < 0.5 * default.J
+    again = solve_problem(GaitProblem(bolt, options), lower.x)
+    assert again.info.success and np.isclose(again.J, lower.J, rtol=1e-9)
+    assert again.info.iterations < 20
