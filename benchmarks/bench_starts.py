@@ -5,13 +5,16 @@
 For each case (the lumped human at several periods and step lengths, a 5 kg hip mass, the
 lumped Bolt, the uniform rods and Table 1 at long periods; and cases of
 benchmarks/bench_options.py where ``--restarts 4`` once found a lower optimum than the
-default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work; and the
-human's weights 1 1 1 0, where a crouch without the ground rows found a lower one), in a
+default: a free stance ankle torque, weights 0 1 1 1, and the mechanical work; the
+human's weights 1 1 1 0, where a crouch without the ground rows found a lower one; and
+those where benchmarks/bench_restarts.py found a lower one, by random restarts or by the
+inequality rows scaled), in a
 fresh worker process: the
 default solve (the CLI's: default start, default iteration limit), the solve from the
 initial guess alone
-(``solve_problem(problem, problem.initial_guess())``), ``solve_best`` with K seeded
-random restarts besides the default start, and, with both knees free, the guess crouched
+(``solve_problem(problem, problem.initial_guess())``), ``solve_best`` with K more starts
+(the CLI's ``--restarts K``: the default with the inequality rows scaled by each of
+``PATH_SCALES``, then seeded random ones), and, with both knees free, the guess crouched
 to each of ``CROUCHES`` of its hip height (``problem.initial_guess(height)``; other
 heights than the default solve's own crouched starts, 0.9 and 0.7, which it tries where a
 joint torque is free, with the ground rows and at most ``CROUCH_BUDGET`` iterations; these
@@ -31,6 +34,7 @@ import multiprocessing
 import sys
 from typing import Any
 
+import numpy as np
 from bench_options import _biped  # this script's folder is on sys.path
 from bench_solve import cpu
 
@@ -76,6 +80,16 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
         for model in ("bolt", "bolt_lump")
         for objective in ("work", "cot")
     },
+    # Where the default with the inequality rows scaled by 3 or 10 went lower than the
+    # default (bench_restarts.py --row-scales 3,10; those above, and these of bench_options.py).
+    "hip5 step 0.7L": ("hip5", {"period": 0.6, "step_length": 0.7 * 0.9}),
+    "human T 0.4": ("human", {"period": 0.4, "step_length": 0.6}),
+    **{
+        f"human {objective}": ("human", {"period": 0.6, "step_length": 0.6, "objective": objective})
+        for objective in ("work", "cot")
+    },
+    "human_lump step 0.5L": ("human_lump", {"period": 0.6, "step_length": 0.5 * 0.9555}),
+    "bolt slope 10": ("bolt", {"period": 0.4, "step_length": 0.156, "slope": np.radians(10.0)}),
 }
 SAME = 1e-7  # relative: the same optimum
 CROUCHES = (0.95, 0.85, 0.8)  # hip heights of the crouched starts, of the straight-legged
@@ -124,7 +138,7 @@ def _reaches(entry: tuple[float, int, bool], lowest: float) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--restarts", type=int, default=4, help="random restarts of solve_best (4)")
+    p.add_argument("--restarts", type=int, default=4, help="more starts of solve_best (4)")
     p.add_argument("--workers", type=int, default=2, help="processes solving the cases (2)")
     p.add_argument("--only", default="", help="cases whose name contains this")
     args = p.parse_args(argv)

@@ -144,18 +144,30 @@ def free_torque() -> dict[str, float]:
 
 
 def restarts() -> dict[str, float]:
-    """Five starts (default + ``solve_best``'s 4 random ones) at T = 0.5, 0.6 s x free, stance."""
+    """Five starts (``solve_best``'s default and 4 more) at T = 0.5, 0.6 s x free, stance:
+    how many converge, end below the default's J, agree with it (to 1e-9) and how far, and
+    how far above it the others end."""
     biped = _table1()
-    runs: list[float] = []  # relative change of J from the default's
-    converged = 0
+    change: list[float] = []  # relative change of J from the default's
+    converged = cases = 0
     for period in (0.5, 0.6):
         for lock in ("none", "stance"):
             problem = GaitProblem(biped, GaitOptions(period=period, lock_knee=lock))
             _, report = solve_best(problem, str(shipped_urdf()), restarts=4)
             converged += sum(ok for _, _, ok in report)
+            cases += 1
             j0 = report[0][1]
-            runs += [abs(j - j0) / j0 for _, j, _ in report[1:]]
-    return {"converged": converged, "worst": max(runs)}
+            change += [(j - j0) / j0 for _, j, _ in report[1:]]
+    same = [abs(c) for c in change if abs(c) <= 1e-9]
+    others = [c for c in change if abs(c) > 1e-9]
+    return {
+        "converged": converged,
+        "below": sum(c < -1e-9 for c in change),
+        "agree": cases + len(same),  # each case's default start agrees with itself
+        "worst": max(same),
+        "others": len(others),
+        "higher": 100 * max(others, default=0.0),
+    }
 
 
 def free_restarts() -> dict[str, float]:
@@ -616,8 +628,9 @@ SOURCES += (
         (
             Quote(
                 "README.md",
-                "knees free and stance knee locked: all {converged:d} converge and agree\n"
-                "with the default start's J to {worst:.0e} relative or better.",
+                "knees free and stance knee locked: all {converged:d} converge, {below:d} below\n"
+                "the default start's J; {agree:d} agree with it to {worst:.0e} relative or better, "
+                "and\n{others:d} ends {higher:.1f} % higher (another local optimum).",
             ),
         ),
     ),
@@ -744,6 +757,16 @@ TABLES = (
     Table("starts", "README.md", "python benchmarks/bench_starts.py"),
     Table("restarts-lower", "README.md", "python benchmarks/bench_restarts.py"),
     Table("restarts-summary", "README.md", "python benchmarks/bench_restarts.py"),
+    Table(
+        "paths-lower",
+        "README.md",
+        "python benchmarks/bench_restarts.py --restarts 0 --row-scales 3,10",
+    ),
+    Table(
+        "paths-summary",
+        "README.md",
+        "python benchmarks/bench_restarts.py --restarts 0 --row-scales 3,10",
+    ),
     Table("overhead", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("overhead-confirm", "README.md", "python benchmarks/bench_overhead.py --runs 5"),
     Table("physical", "README.md", "python benchmarks/bench_physical.py"),

@@ -140,6 +140,13 @@ WARM_ROUNDS = 2
 EXCHANGE_ROUNDS = 10
 FULL_TURN = 2 * np.pi  # [rad]: knee flexion is in [-FULL_TURN, 0] (_unwound)
 IMPROVEMENT = 1e-9  # relative drop of J that makes another start's optimum the better one
+# The first restarts of one gait (solve_best, --restarts): the default solve with the
+# inequality rows scaled by these (GaitOptions.row_scale; trust-constr starts each slack at
+# max(1.5 k g, 1), so the unit shapes its path). On the 152 cases of
+# benchmarks/bench_options.py the two ended lower than the default on 11 (Bolt downhill 3.7
+# times, the lumped human with weights 0 1 1 1 2.7 times, the human at 0.4 s by 8.6 %), 4 seeded
+# random restarts on 5, 4 of them among those 11 (benchmarks/bench_restarts.py).
+PATH_SCALES = (3.0, 10.0)
 # The work objectives' interior point: barrier subproblems solved to this many times their
 # barrier parameter (trust-constr's default tolerance 0.1 is 100 mu at mu = 1e-3, so the
 # central path is followed only loosely). On the 28 work and cost-of-transport cases of
@@ -1640,19 +1647,28 @@ def solve_best(
     workers: int = 1,
     maxiter: int = MAX_ITERATIONS,
 ) -> tuple[Solution, list[tuple[str, float, bool]]]:
-    """The lowest objective that converged from the default start and ``restarts`` random ones
+    """The lowest objective that converged from the default start and ``restarts`` more
     (a later start replaces the one kept only if lower by ``IMPROVEMENT`` relative).
 
-    The random starts are :meth:`~pinbiped.problem.GaitProblem.random_starts` (seeded: the same
-    in every run). With ``workers`` > 1 they are solved on local processes,
-    each loading ``problem``'s model from ``urdf``. Returns the best solution
-    (or, if none converged, the default start's) and (start, minimised
-    objective, converged) of every start.
+    The first ``len(PATH_SCALES)`` of them are the default solve with the inequality rows
+    scaled by each of ``PATH_SCALES`` (times the problem's ``row_scale``: the same problem on
+    another interior-point path), the rest
+    :meth:`~pinbiped.problem.GaitProblem.random_starts` (seeded: the same in every run).
+    With ``workers`` > 1 they are solved on local processes, each loading ``problem``'s model
+    from ``urdf``. Returns the best solution (or, if none converged, the default start's)
+    and (start, minimised objective, converged) of every start.
     """
-    starts: list[tuple[str, np.ndarray | None]] = [("default", None)]
-    starts += [(f"restart {k + 1}", x) for k, x in enumerate(problem.random_starts(restarts))]
+    k0 = problem.options.row_scale
+    paths = [replace(problem.options, row_scale=k * k0) for k in PATH_SCALES[:restarts]]
+    randoms = problem.random_starts(restarts - len(paths))
+    starts: list[tuple[str, GaitOptions, np.ndarray | None]] = [
+        ("default", problem.options, None),
+        *((f"row scale {o.row_scale:g}", o, None) for o in paths),
+        *((f"restart {k + 1}", problem.options, x) for k, x in enumerate(randoms)),
+    ]
     if workers > 1 and len(starts) > 1:
-        jobs = [(urdf, problem.options, x0, maxiter, problem.biped.tolerances) for _, x0 in starts]
+        tolerances = problem.biped.tolerances
+        jobs = [(urdf, options, x0, maxiter, tolerances) for _, options, x0 in starts]
         with process_pool(min(workers, len(jobs))) as pool:
             try:
                 solutions = list(pool.map(_solve_start, *zip(*jobs, strict=True)))
@@ -1661,8 +1677,13 @@ def solve_best(
                     "a worker process died (killed, or out of memory) during the restarts"
                 ) from None
     else:
-        solutions = [solve_problem(problem, x0, maxiter) for _, x0 in starts]
-    labels = [label for label, _ in starts]
+        solutions = [
+            solve_problem(
+                problem if o is problem.options else GaitProblem(problem.biped, o), x0, maxiter
+            )
+            for _, o, x0 in starts
+        ]
+    labels = [label for label, _, _ in starts]
     report = [(lb, s.objective, s.info.success) for lb, s in zip(labels, solutions, strict=True)]
     best = solutions[0]
     for s in solutions[1:]:

@@ -162,20 +162,27 @@ def test_more_segments_never_raise_j(biped: Biped) -> None:
 
 
 def test_restarts_on_one_gait_keep_the_lowest_j(tmp_path: Path, capsys) -> None:
-    """--restarts K on a single solve: K seeded random starts besides the default, on a pool."""
-    from pinbiped.solver import solve_best
+    """--restarts K on a single solve, on a pool: the default with the rows scaled by each of
+    PATH_SCALES first, then seeded random starts."""
+    from pinbiped.solver import PATH_SCALES, solve_best
 
-    args = ["--period", "0.8", "--lock-knee", "stance", "--restarts", "2", "--workers", "2"]
+    args = ["--period", "0.8", "--lock-knee", "stance", "--restarts", "3", "--workers", "2"]
     assert main([*args, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "J from 3 starts: default" in out and "restart 2" in out
+    assert "J from 4 starts: default" in out and "restart 1" in out and "restart 2" not in out
+    assert all(f"row scale {k:g} " in out for k in PATH_SCALES) and len(PATH_SCALES) == 2
     written = json.loads((tmp_path / "gait.json").read_text())
     options = GaitOptions(period=0.8, lock_knee="stance")
     problem = GaitProblem(Biped.from_urdf(shipped_urdf()), options)
-    best, starts = solve_best(problem, str(shipped_urdf()), 2, workers=1)
+    best, starts = solve_best(problem, str(shipped_urdf()), 3, workers=1)
+    assert [label for label, _, _ in starts] == [
+        "default",
+        "row scale 3",
+        "row scale 10",
+        "restart 1",
+    ]
     assert written["J"] == pytest.approx(best.J, rel=1e-12)
-    # The lowest, to IMPROVEMENT: a later start replaces the one kept only if that much lower
-    # (here all three end at the same optimum, one 5e-16 relative below the default's).
+    # The lowest, to IMPROVEMENT: a later start replaces the one kept only if that much lower.
     lowest = min(J for _, J, ok in starts if ok)
     assert any(J == best.J for _, J, ok in starts if ok)
     assert lowest <= best.J <= lowest / (1 - solver.IMPROVEMENT)

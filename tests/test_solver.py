@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -268,19 +267,22 @@ def test_a_row_scale_solves_the_same_problem_on_another_path(rod_biped: Biped) -
     assert residual < 1e-6 and worst_sign > -1e-6 and violation < 1e-9
 
 
-def test_another_row_scale_can_end_at_a_lower_kkt_point() -> None:
-    """Bolt uphill at 10 degrees (benchmarks/bench_restarts.py --row-scales): row scale 3
-    ends lower than the default, at a KKT point of the problem as posed, where the
-    default's solve started from it stays."""
+def test_another_row_scale_can_end_at_a_lower_kkt_point(tmp_path) -> None:
+    """Bolt downhill at 10 degrees (benchmarks/bench_restarts.py --row-scales): --restarts 1,
+    the default with the rows scaled by 3, ends lower than the default, at a KKT point of the
+    problem as posed, where the default's solve started from it stays."""
     from pinbiped.robots import robot_table
+    from pinbiped.solver import solve_best
     from pinbiped.urdf import biped_urdf
 
-    bolt = Biped(biped_urdf(robot_table("bolt", "drop")), "bolt")
+    urdf = tmp_path / "bolt.urdf"
+    urdf.write_text(biped_urdf(robot_table("bolt", "drop")))
     options = GaitOptions(period=0.4, step_length=0.156, slope=np.radians(10.0))
-    default = solve_problem(GaitProblem(bolt, options))
-    lower = solve_problem(GaitProblem(bolt, replace(options, row_scale=3.0)))
-    assert default.info.success and lower.info.success
-    assert lower.J < 0.5 * default.J
-    again = solve_problem(GaitProblem(bolt, options), lower.x)
-    assert again.info.success and np.isclose(again.J, lower.J, rtol=1e-9)
-    assert again.info.iterations < 20
+    problem = GaitProblem(Biped.from_urdf(urdf), options)
+    best, starts = solve_best(problem, str(urdf), 1)
+    (_, default, default_ok), (label, lower, ok) = starts
+    assert default_ok and ok and label == "row scale 3"
+    assert best.J == lower < 0.5 * default and best.problem.options.row_scale == 3.0
+    again = solve_problem(problem, best.x)
+    assert again.info.success and np.isclose(again.J, lower, rtol=1e-9)
+    assert again.info.iterations < 20 and "scaled" not in again.info.message
