@@ -214,8 +214,9 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         "--restarts",
         type=int,
         default=None,
-        help="seeded random restarts besides the default start, the lowest J kept: per "
-        "sweep point (2) or for one gait (0)",
+        help="more starts besides the default, the lowest J kept: for one gait the default "
+        "with the inequality rows scaled by 3 and 10 (--row-scale), then seeded random "
+        "starts; per sweep point seeded random starts (2 per sweep point, 0 for one gait)",
     )
     p.add_argument(
         "--row-scale",
