@@ -101,7 +101,7 @@ def test_a_killed_pool_worker_keeps_the_finished_points(
 
 
 def _start_dies(urdf, options, x0, maxiter, tolerances):  # type: ignore[no-untyped-def]
-    if x0 is not None:
+    if x0 is not None or options.row_scale != 1.0:  # a restart: a random start or a path
         os.kill(os.getpid(), signal.SIGKILL)
     return _SOLVE_START(urdf, options, x0, maxiter, tolerances)
 
