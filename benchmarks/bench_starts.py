@@ -165,11 +165,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"{row['restarts'][0]:.10g} | {crouched} |",
                 flush=True,
             )
-    counts = {k: sum(_reaches(r[k], r["lowest"]) for r in rows) for k in ("default", "guess")}
+    counts = {
+        k: sum(_reaches(r[k], r["lowest"]) for r in rows) for k in ("default", "guess", "restarts")
+    }
     its = {k: sum(r[k][1] for r in rows) for k in ("default", "guess")}
     print(
         f"\nlowest objective reached: default {counts['default']} of {len(rows)} ({its['default']} "
-        f"iterations in all), initial guess alone {counts['guess']} ({its['guess']})"
+        f"iterations in all), initial guess alone {counts['guess']} ({its['guess']}), "
+        f"--restarts {args.restarts} {counts['restarts']}"
     )
     return 0 if counts["default"] == len(rows) else 1
 
