@@ -214,9 +214,13 @@ def _parser(atlas: bool = False) -> argparse.ArgumentParser:
         "--restarts",
         type=int,
         default=None,
-        help="more starts besides the default, the lowest J kept: for one gait the default "
-        "with the inequality rows scaled by 3 and 10 (--row-scale), then seeded random "
-        "starts; per sweep point seeded random starts (2 per sweep point, 0 for one gait)",
+        help=(
+            "seeded random restarts besides the default start per cell, the lowest J kept (0)"
+            if atlas
+            else "more starts besides the default, the lowest J kept: for one gait the default "
+            "with the inequality rows scaled by 3 and 10 times --row-scale, then seeded random "
+            "starts; per sweep point seeded random starts (2 per sweep point, 0 for one gait)"
+        ),
     )
     p.add_argument(
         "--row-scale",

@@ -397,6 +397,8 @@ class _Scaled:
             # scaled), and is relative as well.
             mu = result.barrier_parameter
             out["barrier_parameter"] = max(mu, mu / self.scale)
+        # trust-constr's violation is of k g: over min(k, 1) it bounds g's (the stop tests)
+        out["constr_violation"] = result.constr_violation / min(self.k, 1.0)
         if "v" in result:  # the inequalities' in g's units: k times those of k g
             v = np.asarray(result.v[0]) / self.scale
             out["v"] = [np.concatenate([v[: self.cons.n_eq], self.k * v[self.cons.n_eq :]])]
@@ -1472,8 +1474,8 @@ def _default_start(problem: GaitProblem, maxiter: int) -> tuple[str, Solution, n
     elif opt.period_bounds is not None and not problem.physical.n_rows:
         # A free period from the optimum at its start period: on the 7 free-period cases of
         # benchmarks/bench_options.py the lowest J any start found (from the initial guess
-        # Table 1's in 0.3-1.2 s ended 72 % higher, where only --restarts 2 found the
-        # lower), in 1978 iterations instead of 2134 from the guess, both solves counted.
+        # Table 1's in 0.3-1.2 s ended 72 % higher, where only two random restarts found
+        # the lower), in 1978 iterations instead of 2134 from the guess, both solves counted.
         # Not with physical limits, which can bind hard at the start period and not at the
         # free optimum: Table 1 with --torque-limit 0.8 took 1537 iterations so, 104 from
         # the guess, to the same J.
@@ -1658,6 +1660,8 @@ def solve_best(
     from ``urdf``. Returns the best solution (or, if none converged, the default start's)
     and (start, minimised objective, converged) of every start.
     """
+    if restarts < 0:
+        raise InputError(f"restarts must be >= 0, got {restarts}")
     k0 = problem.options.row_scale
     paths = [replace(problem.options, row_scale=k * k0) for k in PATH_SCALES[:restarts]]
     randoms = problem.random_starts(restarts - len(paths))

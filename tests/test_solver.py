@@ -286,3 +286,30 @@ def test_another_row_scale_can_end_at_a_lower_kkt_point(tmp_path) -> None:
     again = solve_problem(problem, best.x)
     assert again.info.success and np.isclose(again.J, lower, rtol=1e-9)
     assert again.info.iterations < 20 and "scaled" not in again.info.message
+
+
+def test_the_stop_tests_see_g_s_violation_bounded_whatever_the_row_scale(biped: Biped) -> None:
+    """trust-constr reports the violation of k g: read over min(k, 1), a row scale below 1
+    cannot loosen STOP_VIOLATION in g's units; the multipliers come back in g's units."""
+    from scipy.optimize import OptimizeResult
+
+    for k in (0.25, 1.0, 4.0):
+        problem = GaitProblem(biped, GaitOptions(row_scale=k))
+        x0 = problem.initial_guess()
+        cons = Constraints(problem, x0)
+        scaled = solver._Scaled(problem, cons, x0, 1e-8)
+        v = np.ones(cons.n_eq + cons.n_ineq)
+        out = scaled.unscaled(
+            OptimizeResult(fun=1.0, optimality=0.0, constr_violation=1e-10, v=[v])
+        )
+        assert out.constr_violation == 1e-10 / min(k, 1.0)
+        np.testing.assert_allclose(out.v[0][cons.n_eq :] * scaled.scale, k)
+        np.testing.assert_allclose(out.v[0][: cons.n_eq] * scaled.scale, 1.0)
+
+
+def test_negative_restarts_are_refused(biped: Biped) -> None:
+    from pinbiped import shipped_urdf
+    from pinbiped.errors import InputError
+
+    with pytest.raises(InputError, match="restarts must be >= 0"):
+        solver.solve_best(GaitProblem(biped, GaitOptions()), str(shipped_urdf()), -1)
