@@ -21,6 +21,7 @@ import pinbiped  # noqa: F401  (before NumPy: one BLAS thread, as the CLI and th
 import argparse
 import multiprocessing
 import sys
+from dataclasses import replace
 from typing import Any
 
 from bench_options import _biped, cases  # this script's folder is on sys.path
@@ -42,7 +43,9 @@ def run(job: tuple[tuple[str, str, dict[str, Any]], int, tuple[float, ...]]) -> 
         return {"case": name, "error": str(exc)}
     solved = [solve_problem(problem, x0) for x0 in [None, *problem.random_starts(restarts)]]
     for k in scales:
-        solved.append(solve_problem(GaitProblem(problem.biped, GaitOptions(**fields, row_scale=k))))
+        solved.append(
+            solve_problem(GaitProblem(problem.biped, replace(problem.options, row_scale=k)))
+        )
     return {
         "case": name,
         "solves": [(s.objective, s.info.success) for s in solved],
@@ -64,11 +67,17 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     todo = [(c, args.restarts, args.row_scales) for c in cases() if args.only in c[0]]
     scales = ", ".join(f"{k:g}" for k in args.row_scales)
-    random = bool(args.restarts or not scales)  # the restarts, unless only row scales are asked
-    labels = [f"--restarts {args.restarts}"] * random + [f"--row-scale {scales}"] * bool(scales)
-    kind = "others" if random and scales else "row scales" if scales else "restarts"
+    # (header, kind, summary) of each sort of other start: the restarts unless only row
+    # scales are asked, and the row scales if any
+    sorts = [
+        (f"--restarts {args.restarts}", "restarts", f"a random restart ({args.restarts} each)")
+    ] * bool(args.restarts or not scales)
+    sorts += [
+        (f"--row-scale {scales}", "row scales", f"the default with another row scale ({scales})")
+    ] * bool(scales)
+    kind = sorts[0][1] if len(sorts) == 1 else "others"
     print(f"# {cpu()}, {multiprocessing.cpu_count()} cores, {len(todo)} cases")
-    print(f"| case | default | lowest of {' and '.join(labels)} | {kind} lower |")
+    print(f"| case | default | lowest of {' and '.join(h for h, _, _ in sorts)} | {kind} lower |")
     print("|---|---|---|---|")
     lower: list[str] = []
     ctx = multiprocessing.get_context("spawn")
@@ -86,10 +95,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{min(found):.10g} | {len(better)} of {len(others)} |",
                     flush=True,
                 )
-    found_by = [f"a random restart ({args.restarts} each)"] * random
-    found_by += [f"the default with another row scale ({scales})"] * bool(scales)
     print(
-        f"\ncases where {' or '.join(found_by)} converged lower than the default: "
+        f"\ncases where {' or '.join(w for _, _, w in sorts)} converged lower than the default: "
         f"{len(lower)} of {len(todo)}"
     )
     return 1 if lower else 0
