@@ -113,8 +113,14 @@ RESTART_BARRIER, RESTART_CRAWL, RESTART_DROP, RESTARTS = 1e-4, 15, 0.5, 3
 # 39376 after 25.
 STALL_BARRIER = 1e-7
 # Iterations of one polish: 2-23 on the right set over a variety of problems, up to
-# hundreds on a wrong one (it wanders off to where a missing row is violated).
-POLISH_ITERATIONS = 40
+# hundreds on a wrong one (it wanders off to where a missing row is violated). On the 152
+# cases of benchmarks/bench_options.py a polish that ends on the right set took at most 15
+# from one start; a cap of 15 instead of 40 gave the same J on all (rtol 1e-7) in 39799
+# iterations instead of 40688, fewer on 24 cases and more on none (the failed polishes of
+# warm starts: Table 1's free period 146 -> 96, the lumped human with weights 0 1 1 1
+# 862 -> 702). 25: 40247; 20: 40118 (one more); 10: 39436, but hip5 with weights 0 1 1 1
+# 1135 -> 1172.
+POLISH_ITERATIONS = 15
 POLISH_ROUNDING = 8.0  # a polish may stop at this many sqrt(eps J) of optimality
 # A polish ends, unconfirmed, once a run on a set it has not confirmed ends at this many
 # times J at its start if that is feasible (an interior point, a warm start): the optimum near

@@ -491,14 +491,14 @@ def _apart_as_in_turn(
     return apart
 
 
-@pytest.mark.parametrize("short", [None, 10, -20])
+@pytest.mark.parametrize("short", [None, 10, -10])
 def test_a_work_objective_s_two_solves_on_forked_workers_give_the_solve_in_turn(
     biped: Biped, monkeypatch: pytest.MonkeyPatch, short: int | None
 ) -> None:
     """The torque optimum's chain and the guess's solve of a work objective at once on two
     forked workers give the same x, objective, count and message as in turn; with a budget
     that cuts the guess's solve in turn (10 short of its iterations), or leaves it within
-    ``POLISH_ITERATIONS`` of them (20 beyond), the guess is solved again in turn."""
+    ``POLISH_ITERATIONS`` of them (10 beyond), the guess is solved again in turn."""
     problem = GaitProblem(biped, GaitOptions(objective="work", lock_knee="stance"))
     maxiter = solver.MAX_ITERATIONS
     if short is not None:
