@@ -125,7 +125,9 @@ class GaitOptions:
             interior-point path is not (trust-constr starts each slack at
             max(1.5 k g, 1), and weighs the rows' violation against the equalities' and
             J's), so another k can converge to another local optimum
-            (``benchmarks/bench_restarts.py --row-scales``).
+            (``benchmarks/bench_restarts.py --row-scales``). A default solve with other
+            starts (extra masses, a free torque) also solves the guess and its crouches
+            with k times ``solver.OTHER_PATH``.
 
     Raises:
         InputError: a value out of its range (each names the field and the range).

@@ -153,6 +153,15 @@ IMPROVEMENT = 1e-9  # relative drop of J that makes another start's optimum the 
 # times, the lumped human with weights 0 1 1 1 2.7 times, the human at 0.4 s by 8.6 %), 4 seeded
 # random restarts on 5, 4 of them among those 11 (benchmarks/bench_restarts.py).
 PATH_SCALES = (3.0, 10.0)
+# A biped with extra masses or a free joint torque (the default's other starts,
+# _solve_from_starts) is also solved from the initial guess and the crouched guesses with the
+# inequality rows scaled by this (the same problem on another path). On the 152 cases of
+# benchmarks/bench_options.py: J lower on 3 (the lumped human with weights 0 1 1 1 from the
+# 0.7 crouch 53.157 -> 19.931, the lumped human at a 0.5 L step by 2.2 %, the 5 kg hip mass at
+# a 0.7 L step by 1.7 %, from the guess), higher on none, in 49812 iterations instead of
+# 39799 (those solves' seconds summed 346 against 305, on two forked workers); the 51 solves
+# from one start unchanged. Of PATH_SCALES, 10 is the one that ended lower on all three.
+OTHER_PATH = 10.0
 # The work objectives' interior point: barrier subproblems solved to this many times their
 # barrier parameter (trust-constr's default tolerance 0.1 is 100 mu at mu = 1e-3, so the
 # central path is followed only loosely). On the 28 work and cost-of-transport cases of
@@ -764,7 +773,10 @@ def solve_problem(
     locked) from near the optimum with that weight raised, from the initial guess, and
     with both knees free from the guess crouched (``CROUCH_HEIGHTS``; with the ground rows,
     at most ``CROUCH_BUDGET`` iterations each, and at ``ROWLESS_CROUCH`` without them too
-    where none ends active), the lowest kept.
+    where none ends active), the lowest kept; those with extra masses or a free torque also
+    from the guess and the crouched guesses with the inequality rows scaled by
+    ``OTHER_PATH`` (``GaitOptions.row_scale``: the same problem on another interior-point
+    path, which ends lower on some).
     Iterations are the totals of all runs, that solve's included; seconds too, but for
     the other starts, which count their wall time.
 
@@ -1000,8 +1012,9 @@ class _Solved:
 @dataclass(frozen=True)
 class _Other:
     """An other start of :func:`_solve_from_starts`, solved with ``left`` iterations: what
-    it is, the solve of its simpler problem (None for a crouched guess), the solve from
-    it (None if the simpler one took the whole budget) and that solve's budget."""
+    it is, the solve of its simpler problem (or of the guess on another path; None for a
+    crouched guess), the solve from it (None if the simpler one took the whole budget) and
+    that solve's budget."""
 
     what: str
     simpler: SolverInfo | None
@@ -1027,11 +1040,14 @@ def _other_start(
     warm_violation: float,
     spent: int,
     rowless: bool = False,
+    scale: float = 1.0,
 ) -> _Other | None:
     """The solve from one other start of :func:`_solve_from_starts` with ``left`` iterations
     (``spent`` before it: the advice of one that does not converge is about the whole
     budget); a crouched guess's with the ground rows, and (``rowless``) without them too
-    where none ends active (:func:`_rowless`). None if the approach gives no start."""
+    where none ends active (:func:`_rowless`); with ``scale``, a crouched guess's with the
+    inequality rows scaled by it more (:func:`_path`). None if the approach gives no
+    start."""
     start = approach(problem, left)
     if start is None:
         return None
@@ -1042,7 +1058,9 @@ def _other_start(
         return _Other(what, info, None, 0, left)
     target, budget = problem, left - used
     if simpler is None:  # a crouched guess
-        target, budget = _grounded(problem), min(budget, CROUCH_BUDGET)
+        target, budget = _grounded(_path(problem, scale)), min(budget, CROUCH_BUDGET)
+        if scale != 1.0:
+            what = f"{what} with the rows scaled by {scale:g}"
     first = _solve_from(target, x, budget, warm_violation, spent + used)
     if simpler is None and problem.lowest_ground_point(first.x)[1] > CONSTRAINT_TOL:
         # no ground row active: a KKT point without them too, and a gait that needs
@@ -1092,8 +1110,10 @@ def _solve_from_starts(
     initial guess, then with the budget left from each other start (near the optimum of
     :func:`_continued` in the extra masses and of :func:`_raised` weights; crouched guesses,
     :func:`_crouched`, with the ground rows and at most ``CROUCH_BUDGET`` iterations each,
-    one also without them, :func:`_rowless`), the lowest kept. The guess first: a small
-    budget ends where the guess alone would.
+    one also without them, :func:`_rowless`; then the optimum from the guess with the
+    inequality rows scaled by ``OTHER_PATH``, :func:`_rescaled`, and the crouched guesses
+    with them so: the same problem on another interior-point path), the lowest kept. The
+    guess first: a small budget ends where the guess alone would.
 
     The starts are solved at once on ``workers`` forked processes (None: as many as
     there are free cores, :func:`~pinbiped.processes.free_cores`), each with the whole
@@ -1105,13 +1125,13 @@ def _solve_from_starts(
     begin = time.perf_counter()
     free = bool(problem.options.free_joints.any())
     crouch = free and problem.options.lock_knee == "none"  # a crouch bends both knees
-    approaches: list[tuple[Callable[[GaitProblem, int], _Start | None], bool]] = [
-        *([(_continued, False)] if problem.biped.extra_links else []),
-        *([(_raised, False)] if free else []),
-        *(
-            (partial(_crouched, height=h), h == ROWLESS_CROUCH)
-            for h in (CROUCH_HEIGHTS if crouch else ())
-        ),
+    crouches = CROUCH_HEIGHTS if crouch else ()
+    approaches: list[tuple[Callable[[GaitProblem, int], _Start | None], bool, float]] = [
+        *([(_continued, False, 1.0)] if problem.biped.extra_links else []),
+        *([(_raised, False, 1.0)] if free else []),
+        *((partial(_crouched, height=h), h == ROWLESS_CROUCH, 1.0) for h in crouches),
+        (_rescaled, False, 1.0),
+        *((partial(_crouched, height=h), False, OTHER_PATH) for h in crouches),
     ]
 
     def solve_guess() -> _Solved:
@@ -1119,7 +1139,10 @@ def _solve_from_starts(
 
     tasks: list[Callable[[], _Solved | _Other | None]] = [
         solve_guess,
-        *(partial(_other_start, problem, a, maxiter, warm_violation, 0, r) for a, r in approaches),
+        *(
+            partial(_other_start, problem, a, maxiter, warm_violation, 0, r, k)
+            for a, r, k in approaches
+        ),
     ]
     workers = free_cores() if workers is None else min(workers, free_cores())
     ahead = forked_map(tasks, workers) if workers > 1 else [None] * len(tasks)
@@ -1128,13 +1151,13 @@ def _solve_from_starts(
     spent, solved, best = guess.info.iterations, [guess.info], guess
     ends: list[tuple[str, Solution, int]] = []  # the start, the solve from it, its budget
     out_of_budget = ""
-    for (approach, rowless), other in zip(approaches, ahead[1:], strict=True):
+    for (approach, rowless, scale), other in zip(approaches, ahead[1:], strict=True):
         if spent >= maxiter:
             out_of_budget = "; no budget was left for the other starts"
             break
         left = maxiter - spent
         if not (isinstance(other, _Other) and other.same_path(left)):
-            other = _other_start(problem, approach, left, warm_violation, spent, rowless)
+            other = _other_start(problem, approach, left, warm_violation, spent, rowless, scale)
         if other is None:
             continue
         if other.simpler is not None:
@@ -1146,7 +1169,9 @@ def _solve_from_starts(
         first = other.first.on(problem)
         spent += first.info.iterations
         solved.append(first.info)
-        near = other.what if other.simpler is None else f"near the optimum of {other.what}"
+        near = other.what
+        if other.simpler is not None:
+            near = f"{'' if other.simpler.success else 'near '}the optimum of {other.what}"
         ends.append((near, first, other.budget))
         if improves(*_kept(first), *_kept(best)):
             best = first
@@ -1159,7 +1184,8 @@ def _solve_from_starts(
         note += ", kept, the lowest)" if first is best else ")"
     counts = (
         "iterations from the guess, then of each other start in turn: the solve of its simpler "
-        "problem (none for a crouched guess), then the solve from it"
+        "problem (or of the guess on another path; none for a crouched guess), then the solve "
+        "from it"
     )
     combined = _combined(best, solved, f"{note}{out_of_budget}; {counts}")
     return replace(combined, info=replace(combined.info, seconds=time.perf_counter() - begin))
@@ -1563,6 +1589,25 @@ def _raised(problem: GaitProblem, maxiter: int) -> _Start | None:
     weighted = GaitProblem(problem.biped, options)
     solution = _approached(weighted, weighted.initial_guess(), maxiter)
     what = f"the weights {' '.join(f'{v:g}' for v in raised)}"
+    return what, solution, solution.x
+
+
+def _path(problem: GaitProblem, scale: float) -> GaitProblem:
+    """The problem with its inequality rows scaled by ``scale`` more for trust-constr
+    (``GaitOptions.row_scale``): the same problem, another interior-point path."""
+    if scale == 1.0:
+        return problem
+    row_scale = scale * problem.options.row_scale
+    return GaitProblem(problem.biped, replace(problem.options, row_scale=row_scale))
+
+
+def _rescaled(problem: GaitProblem, maxiter: int) -> _Start | None:
+    """The optimum from the initial guess with the inequality rows scaled by ``OTHER_PATH``
+    (:func:`_path`): what it is, its solve, its x."""
+    if maxiter < 1:
+        return None
+    solution = _solve_from(_path(problem, OTHER_PATH), None, maxiter, WARM_VIOLATION)
+    what = f"the initial guess with the rows scaled by {OTHER_PATH:g}"
     return what, solution, solution.x
 
 

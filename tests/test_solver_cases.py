@@ -75,13 +75,15 @@ def test_cases_that_crawled_converge_in_few_iterations(
     assert abs(sol.J - expected) <= 1e-9 * expected
     assert sol.info.iterations <= bound
     if problem.options.free_joints.any():
-        # The guess's solve, the raised weights' and the solve from its end, then the two
-        # crouched guesses' (CROUCH_HEIGHTS): 70, 22, 110, 85, 99 on Table 1's 1 1 1 0.
+        # The guess's solve, the raised weights' and the solve from its end, the two
+        # crouched guesses' (CROUCH_HEIGHTS), the guess's with the rows scaled by OTHER_PATH
+        # and the solve from its end, and the two crouches' so: 70, 22, 80, 159, 99, 78, ...
+        # on Table 1's 1 1 1 0.
         default = solve_problem(problem)
         assert "from near the optimum of the weights 1 1 1 1" in default.info.message
         assert abs(default.J - expected) <= 1e-9 * expected
         counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
-        assert len(counts) == 5 and sum(counts) == default.info.iterations
+        assert len(counts) == 9 and sum(counts) == default.info.iterations
         assert sum(counts[:3]) <= 2 * bound and max(counts[3:]) <= 2 * bound
 
 
@@ -240,9 +242,32 @@ def test_a_biped_with_extra_masses_is_solved_by_continuation_in_them() -> None:
     assert "solved from the initial guess" in message
     steps = "times 0.25 then 0.5 then 0.75 then 0.9"
     assert f"near the optimum of the model with its extra masses {steps}" in message
+    assert "from the optimum of the initial guess with the rows scaled by 10" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
-    assert len(counts) == 3 and counts[0] == guess.info.iterations  # the guess's solve, counted
+    assert len(counts) == 5 and counts[0] == guess.info.iterations  # the guess's solve, counted
     assert sum(counts) == default.info.iterations
+
+
+def test_a_biped_with_extra_masses_is_solved_on_another_path_too(hip5_biped: Biped) -> None:
+    """The 5 kg hip mass at a 0.7 L step: from the initial guess and by continuation in the
+    mass J = 25.5474 (2 rows active); from the guess with the inequality rows scaled by 10
+    (``OTHER_PATH``: the same problem, another interior-point path) 25.1124 (6 active), the
+    lowest --restarts 4 finds, which the default keeps: a KKT point of the problem as posed,
+    polished there without the scaling, where a solve from it stays."""
+    problem = GaitProblem(hip5_biped, GaitOptions(step_length=0.63))
+    default = solve_problem(problem)
+    guess = solve_problem(problem, problem.initial_guess())
+    assert default.info.success and guess.info.success
+    assert abs(default.J - 25.1124315) <= 1e-8 * default.J and guess.J > 1.015 * default.J
+    message = default.info.message
+    assert "with its extra masses times 0.25 then 0.5 then 0.75 then 0.9 (J = 25.5474)" in message
+    lowest = "from the optimum of the initial guess with the rows scaled by 10 (J = 25.1124, kept"
+    assert lowest in message and "on the active set (6 of" in message
+    assert "scaled by 10 for trust-constr" not in message  # the polish was unscaled
+    assert default.problem.options.row_scale == 1.0
+    again = solve_problem(problem, default.x)
+    assert again.info.success and np.isclose(again.J, default.J, rtol=1e-9)
+    assert again.info.iterations < 20
 
 
 def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> None:
@@ -256,7 +281,7 @@ def test_a_free_torque_is_solved_from_raised_weights_too(rod_biped: Biped) -> No
     assert abs(default.J - 0.01635995822) <= 1e-8 and guess.J > 3.0 * default.J
     assert "from near the optimum of the weights 1 1 1 1" in default.info.message
     counts = [int(c) for c in default.info.message.rsplit(": ", 1)[1].split(", ")]
-    assert len(counts) == 5 and sum(counts) == default.info.iterations  # 2 crouched guesses
+    assert len(counts) == 9 and sum(counts) == default.info.iterations  # 4 crouched guesses
 
 
 def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
@@ -280,7 +305,7 @@ def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
     rowless = "without the ground rows too: J = 0.000163271 (with them 0.000181922)"
     assert rowless in message and "(counted, kept: the lower)" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
-    assert len(counts) == 7 and sum(counts) == default.info.iterations
+    assert len(counts) == 11 and sum(counts) == default.info.iterations
     assert problem.knots(default.x)[0, 0, 0] > 0.9  # the stance shank leant forward [rad]
     assert not default.problem.options.ground_rows
     assert default.problem.lowest_ground_point(default.x)[1] > 0.05  # [m]
@@ -289,18 +314,25 @@ def test_a_free_ankle_torque_is_solved_from_crouched_guesses_too() -> None:
 
 def test_a_crouched_optimum_on_the_ground_keeps_the_ground_rows() -> None:
     """The lumped human with a free stance ankle torque: from the guess crouched to 0.9 of
-    its hip height J = 53.157, 4.8 times below the other starts' 256.15, the lowest known
-    (benchmarks/bench_starts.py), its stance knee held on the ground by a ground row."""
+    its hip height J = 53.157, 4.8 times below the other starts' 256.15; from the 0.7 crouch
+    with the rows scaled by 10 (``OTHER_PATH``) J = 19.931, the lowest known
+    (benchmarks/bench_starts.py), held on the ground by a ground row: a KKT point of the
+    problem as posed, where a solve from it stays."""
     from pinbiped.robots import robot_table
     from pinbiped.urdf import biped_urdf
 
     biped = Biped(biped_urdf(robot_table("human", "lump")), "human_lump")
     options = GaitOptions(period=0.6, step_length=0.6, weights=(0.0, 1.0, 1.0, 1.0))
     default = solve_problem(GaitProblem(biped, options))
-    assert default.info.success and abs(default.J - 53.15715507) <= 1e-8 * default.J
+    assert default.info.success and abs(default.J - 19.93078097) <= 1e-8 * default.J
     message = default.info.message
-    assert "from the initial guess crouched to 0.9 of its hip height (J = 53.1572, kept" in message
-    assert default.problem.options.ground_rows
+    assert "from the initial guess crouched to 0.9 of its hip height (J = 53.1572)" in message
+    lowest = "crouched to 0.7 of its hip height with the rows scaled by 10 (J = 19.9308, kept"
+    assert lowest in message
+    assert default.problem.options.ground_rows and default.problem.options.row_scale == 1.0
+    again = solve_problem(default.problem, default.x)
+    assert again.info.success and np.isclose(again.J, default.J, rtol=1e-9)
+    assert again.info.iterations < 20
     assert abs(default.problem.lowest_ground_point(default.x)[1]) <= solver.CONSTRAINT_TOL
     assert "without the ground rows too" not in message  # a row active: not solved so
 
@@ -341,7 +373,7 @@ def test_a_crouched_guess_is_cut_at_its_budget(
         assert re.search(crouch, message)
     assert "not converged in its 100 iterations" in message
     counts = [int(c) for c in message.rsplit(": ", 1)[1].split(", ")]
-    assert counts[3:] == [100, 100]
+    assert counts[3:5] == [100, 100] and counts[7:] == [100, 100]  # the crouches, both paths
     assert sum(counts) == default.info.iterations
 
 
@@ -464,14 +496,15 @@ def test_starts_on_forked_workers_give_the_solve_in_turn(
     maxiter = solver.MAX_ITERATIONS
     if spare is not None:
         maxiter = solve_problem(problem, problem.initial_guess()).info.iterations + spare
-    _apart_as_in_turn(problem, maxiter, monkeypatch)  # the guess and the continuation
+    # the guess, the continuation and the guess with the rows scaled (OTHER_PATH)
+    _apart_as_in_turn(problem, maxiter, monkeypatch, 3)
 
 
 def _apart_as_in_turn(
-    problem: GaitProblem, maxiter: int, monkeypatch: pytest.MonkeyPatch
+    problem: GaitProblem, maxiter: int, monkeypatch: pytest.MonkeyPatch, tasks: int
 ) -> solver.Solution:
-    """The solve on two forked workers (forked once, two tasks), asserted the same as in
-    turn: x, objective, count, message, success."""
+    """The solve on two forked workers (forked once, ``tasks`` tasks), asserted the same as
+    in turn: x, objective, count, message, success."""
     forked: list[int] = []
 
     def spy(tasks: list, workers: int) -> list:
@@ -483,7 +516,7 @@ def _apart_as_in_turn(
     monkeypatch.setattr(solver, "forked_map", spy)
     apart = solve_problem(problem, maxiter=maxiter, workers=2)
     in_turn = solve_problem(problem, maxiter=maxiter, workers=1)
-    assert forked == [2]
+    assert forked == [tasks]
     assert apart.info.iterations == in_turn.info.iterations <= maxiter
     assert apart.objective == in_turn.objective and np.array_equal(apart.x, in_turn.x)
     assert apart.info.message == in_turn.info.message
@@ -503,7 +536,7 @@ def test_a_work_objective_s_two_solves_on_forked_workers_give_the_solve_in_turn(
     maxiter = solver.MAX_ITERATIONS
     if short is not None:
         maxiter = solve_problem(problem, workers=1).info.iterations - short
-    apart = _apart_as_in_turn(problem, maxiter, monkeypatch)  # the chain and the guess
+    apart = _apart_as_in_turn(problem, maxiter, monkeypatch, 2)  # the chain and the guess
     assert "and from the initial guess" in apart.info.message
 
 
