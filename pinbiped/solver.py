@@ -1592,13 +1592,17 @@ def _raised(problem: GaitProblem, maxiter: int) -> _Start | None:
     return what, solution, solution.x
 
 
-def _path(problem: GaitProblem, scale: float) -> GaitProblem:
-    """The problem with its inequality rows scaled by ``scale`` more for trust-constr
+def _rows_scaled(options: GaitOptions, scale: float) -> GaitOptions:
+    """The options with the inequality rows scaled by ``scale`` more for trust-constr
     (``GaitOptions.row_scale``): the same problem, another interior-point path."""
+    return replace(options, row_scale=scale * options.row_scale)
+
+
+def _path(problem: GaitProblem, scale: float) -> GaitProblem:
+    """The problem on the path of :func:`_rows_scaled` (itself for a ``scale`` of 1)."""
     if scale == 1.0:
         return problem
-    row_scale = scale * problem.options.row_scale
-    return GaitProblem(problem.biped, replace(problem.options, row_scale=row_scale))
+    return GaitProblem(problem.biped, _rows_scaled(problem.options, scale))
 
 
 def _rescaled(problem: GaitProblem, maxiter: int) -> _Start | None:
@@ -1713,8 +1717,7 @@ def solve_best(
     """
     if restarts < 0:
         raise InputError(f"restarts must be >= 0, got {restarts}")
-    k0 = problem.options.row_scale
-    paths = [replace(problem.options, row_scale=k * k0) for k in PATH_SCALES[:restarts]]
+    paths = [_rows_scaled(problem.options, k) for k in PATH_SCALES[:restarts]]
     randoms = problem.random_starts(restarts - len(paths))
     starts: list[tuple[str, GaitOptions, np.ndarray | None]] = [
         ("default", problem.options, None),
